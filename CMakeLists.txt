@@ -14,8 +14,14 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 option(INCLINO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(INCLINO_BENCHMARKS "Build the benchmarks" ON)
+# Warnings as errors is for development builds (scripts/test and CI turn it on); a user's or a
+# packager's build with another compiler version warns but does not stop on a new warning.
+option(INCLINO_WERROR "Treat warnings as errors" OFF)
 
-add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Werror)
+add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
+if(INCLINO_WERROR)
+  add_compile_options(-Werror)
+endif()
 if(INCLINO_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)

@@ -139,7 +139,12 @@ struct Writer {
   void values(std::uint32_t id, const std::string& sig,
               const std::vector<std::pair<std::uint64_t, std::string>>& table) {
     std::string s = "VAL_ " + std::to_string(id) + " " + sig;
-    for (const auto& [v, text] : table) s += " " + std::to_string(v) + " \"" + quote(text) + "\"";
+    for (const auto& [v, text] : table) {
+      // Appended piecewise: GCC 12 at -O3 warns (-Wrestrict) on "literal" + std::string&&.
+      s += ' ';
+      s += std::to_string(v);
+      s += " \"" + quote(text) + "\"";
+    }
     vals.push_back(s + " ;");
   }
   void mul(std::uint32_t id, const std::string& sig, const std::string& muxer,

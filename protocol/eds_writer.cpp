@@ -145,7 +145,10 @@ std::string eds_text(int node) {
     int subs = 0;
     for (const OdEntry& e : od_entries())
       if (e.index == o.index) ++subs;
-    out += "[" + section_name(o.index) + "]\n";
+    // Appended piecewise: GCC 12 at -O3 warns (-Wrestrict) on "literal" + std::string&&.
+    out += '[';
+    out += section_name(o.index);
+    out += "]\n";
     out += "ParameterName=" + std::string(o.name) + "\n";
     out += "ObjectType=0x9\n";
     out += "SubNumber=" + hex(static_cast<std::uint32_t>(subs), 2) + "\n\n";

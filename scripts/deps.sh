@@ -31,3 +31,23 @@ ensure_packages() {
     DEBIAN_FRONTEND=noninteractive apt-get install -y -q "${missing[@]}"
   fi
 }
+
+# configure_build DIR [CMAKE ARGS...]: configure DIR with Ninja unless it is configured already.
+# A folder configured by another generator (a hand-run `cmake -S . -B build` uses Makefiles)
+# stops here with what to do, instead of failing inside CMake.
+configure_build() {
+  local dir=$1
+  shift
+  if [ -f "$dir/CMakeCache.txt" ]; then
+    local gen
+    gen=$(sed -n 's/^CMAKE_GENERATOR:INTERNAL=//p' "$dir/CMakeCache.txt")
+    if [ "$gen" != Ninja ]; then
+      echo "$dir/ was configured with the '$gen' generator; these scripts build with Ninja." >&2
+      echo "Remove it (rm -rf $dir) and run again, or build your own folder by hand:" >&2
+      echo "  cmake -S . -B $dir-make && cmake --build $dir-make" >&2
+      exit 2
+    fi
+    [ -f "$dir/build.ninja" ] && return 0
+  fi
+  cmake -S . -B "$dir" -G Ninja "$@"
+}

@@ -11,3 +11,8 @@ add_test(NAME vcan.gateway.calibrate COMMAND /usr/bin/python3 -m unittest -v tes
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(vcan.gateway.calibrate PROPERTIES LABELS vcan RESOURCE_LOCK vcan TIMEOUT 600
   ENVIRONMENT "INCLINO_SOURCE_DIR=${INCLINO_ROOT};INCLINO_BIN_DIR=${CMAKE_BINARY_DIR}/bin;PYTHONDONTWRITEBYTECODE=1")
+
+# The independent CANopen master (npm canopen, node-canopen) against inclino-device.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/canopen/CMakeLists.txt)
+  add_subdirectory(canopen)
+endif()

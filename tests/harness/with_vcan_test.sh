@@ -51,6 +51,48 @@ timeout)
   rc=$?
   [ $rc -eq 125 ] || fail "expected 125, got $rc"
   grep -q "timeout" "$err" || fail "no timeout message" ;;
+concurrent_empty_cache)
+  # Three calls at once on an empty cache: one fetches under the lock, the others wait and use
+  # its result; each returns its own command's status.
+  cache=$(mktemp -d /tmp/with-vcan-cache.XXXXXX)
+  e1=$(mktemp) e2=$(mktemp) e3=$(mktemp)
+  INCLINO_VCAN_FORCE_VM=1 INCLINO_VCAN_CACHE="$cache" "$wv" true >"$out" 2>"$e1" & p1=$!
+  INCLINO_VCAN_FORCE_VM=1 INCLINO_VCAN_CACHE="$cache" "$wv" false >>"$out" 2>"$e2" & p2=$!
+  INCLINO_VCAN_FORCE_VM=1 INCLINO_VCAN_CACHE="$cache" "$wv" sh -c 'exit 7' >>"$out" 2>"$e3" & p3=$!
+  wait $p1; r1=$?; wait $p2; r2=$?; wait $p3; r3=$?
+  cat "$e1" "$e2" "$e3" >"$err"; rm -f "$e1" "$e2" "$e3"
+  fetches=$(grep -c "with-vcan: fetching" "$err")
+  leftovers=$(find "$cache" -maxdepth 1 -name '.*.tmp.*' | wc -l)
+  rm -rf "$cache"
+  [ "$r1/$r2/$r3" = "0/1/7" ] || fail "expected statuses 0/1/7, got $r1/$r2/$r3"
+  [ "$fetches" = 1 ] || fail "expected exactly one fetch, saw $fetches"
+  [ "$leftovers" = 0 ] || fail "temporary folders left in the cache" ;;
+half_made_cache)
+  # A cache left by a killed fetch (no .complete marker, a stale temporary folder) is redone.
+  pkg=$(apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/ {print $2; exit}')
+  [ -n "$pkg" ] || fail "apt-cache does not name the kernel package"
+  cache=$(mktemp -d /tmp/with-vcan-cache.XXXXXX)
+  mkdir -p "$cache/$pkg/root/lib/modules/0.0-half" "$cache/.$pkg.tmp.1/root"
+  INCLINO_VCAN_FORCE_VM=1 INCLINO_VCAN_CACHE="$cache" "$wv" true >"$out" 2>"$err"
+  rc=$?
+  half=$(ls "$cache/$pkg/root/lib/modules" 2>/dev/null | grep -c half)
+  complete=$([ -f "$cache/$pkg/.complete" ] && echo yes || echo no)
+  stale=$([ -e "$cache/.$pkg.tmp.1" ] && echo yes || echo no)
+  rm -rf "$cache"
+  [ $rc -eq 0 ] || fail "expected 0, got $rc"
+  grep -q "with-vcan: fetching" "$err" || fail "the half-made cache was used, not redone"
+  [ "$half/$complete/$stale" = "0/yes/no" ] || fail "cache after redo: half=$half complete=$complete stale=$stale" ;;
+foreign_generator)
+  # scripts/test and scripts/demo refuse a build folder made by another generator, saying what
+  # to do, instead of failing inside CMake.
+  dir=$(mktemp -d /tmp/inclino-gen.XXXXXX)
+  printf 'CMAKE_GENERATOR:INTERNAL=Unix Makefiles\n' >"$dir/CMakeCache.txt"
+  (source scripts/deps.sh && configure_build "$dir") >"$out" 2>"$err"
+  rc=$?
+  rm -rf "$dir"
+  [ $rc -eq 2 ] || fail "expected 2, got $rc"
+  grep -q "configured with the 'Unix Makefiles' generator" "$err" || fail "no message naming the generator"
+  grep -q "rm -rf $dir" "$err" || fail "no advice" ;;
 *) echo "unknown case $case_name"; exit 2 ;;
 esac
 echo "PASS: $case_name"

@@ -1,8 +1,9 @@
+# Every *_test.cpp here is one part of the unit-test binary.
+file(GLOB INCLINO_PROTOCOL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 # tests/protocol: unit tests of the codecs and tables (label unit), the generated-file drift
 # checks (unit), and the cross-checks with independent tools on the host (label tool).
 inclino_gtest(protocol_unit_tests unit
-  SOURCES e2e_test.cpp frames_test.cpp sdo_test.cpp od_test.cpp modbus_test.cpp
-          candump_test.cpp generated_test.cpp
+  SOURCES ${INCLINO_PROTOCOL_TESTS}
   LIBS inclino_protocol)
 
 add_executable(protocol_tool protocol_tool.cpp)

@@ -457,12 +457,17 @@ TEST_F(LssSlaveTest, FastscanConfirmResetsThePosition) {
   expect_reply(send(fastscan_req(0x12345678, 0, 0, 1)), kIdentifySlave);
 }
 
-TEST_F(LssSlaveTest, FastscanLastStepOfAnEarlierNumberDoesNotEnterConfiguration) {
+TEST_F(LssSlaveTest, FastscanOnlyTheFinalCheckEntersConfiguration) {
   // BitChecked 0 with LSSNext > LSSSub only moves on; LSSNext == LSSSub stays.
   send(fastscan_req(0, 0x80, 0, 0));
   expect_reply(send(fastscan_req(0x12345678, 0, 0, 0)), kIdentifySlave);
   EXPECT_EQ(slave_.mode(), Mode::kWaiting);
   expect_reply(send(fastscan_req(0x12345678, 0, 0, 1)), kIdentifySlave);
+  EXPECT_EQ(slave_.mode(), Mode::kWaiting);
+  // LSSNext < LSSSub with BitChecked above 0 is a step, not the end of the scan.
+  expect_reply(send(fastscan_req(0x00000001, 0, 1, 2)), kIdentifySlave);
+  expect_reply(send(fastscan_req(0x00010000, 0, 2, 3)), kIdentifySlave);
+  expect_reply(send(fastscan_req(0xA1B2C3C0, 5, 3, 0)), kIdentifySlave);
   EXPECT_EQ(slave_.mode(), Mode::kWaiting);
 }
 

@@ -2,6 +2,7 @@
 
 #include "gateway/common.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -15,12 +16,28 @@ namespace P = protocol;
 
 namespace {
 
-std::int64_t now_ms() { return steady_us() / 1000; }
+std::int64_t now_ms() {
+  return steady_us() / 1000;
+}
 
 std::string where(P::SdoAddress a) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "0x%04X:%u", a.index, a.sub);
   return buf;
+}
+
+std::string abort_text(P::SdoAddress a, std::uint32_t code) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "%s: SDO abort 0x%08X (%s)", where(a).c_str(), code,
+                P::sdo_abort_meaning(code));
+  return buf;
+}
+
+std::uint32_t little_endian(const std::vector<std::uint8_t>& bytes) {
+  std::uint32_t v = 0;
+  for (std::size_t i = 0; i < bytes.size() && i < 4; ++i)
+    v |= static_cast<std::uint32_t>(bytes[i]) << (8 * i);
+  return v;
 }
 
 }  // namespace
@@ -31,7 +48,8 @@ SdoClient::SdoClient(bus::CanIface& bus, int node, int timeout_ms)
 bool SdoClient::transfer(const P::CanFrame& request, const P::SdoRequest& expect,
                          P::SdoResponse& response) {
   if (bus_.send(request) != bus::BusStatus::kOk) {
-    failure_ = {P::Error::kGeneral, 0, where(expect.address) + ": send failed: " + bus_.last_error()};
+    failure_ = {P::Error::kGeneral, 0,
+                where(expect.address) + ": send failed: " + bus_.last_error()};
     return false;
   }
   const auto deadline = now_ms() + timeout_ms_;
@@ -52,10 +70,7 @@ bool SdoClient::transfer(const P::CanFrame& request, const P::SdoRequest& expect
     const auto match = P::match_sdo_response(expect, response);
     if (match) return true;
     if (response.kind == P::SdoResponse::Kind::kAbort) {
-      char buf[160];
-      std::snprintf(buf, sizeof buf, "%s: SDO abort 0x%08X (%s)", where(expect.address).c_str(),
-                    response.data, P::sdo_abort_meaning(response.data));
-      failure_ = {P::Error::kAborted, response.data, buf};
+      failure_ = {P::Error::kAborted, response.data, abort_text(expect.address, response.data)};
     } else {
       failure_ = {match.error(), 0, where(expect.address) + ": unexpected response"};
     }
@@ -67,14 +82,161 @@ bool SdoClient::transfer(const P::CanFrame& request, const P::SdoRequest& expect
   return false;
 }
 
-bool SdoClient::read(std::uint16_t index, std::uint8_t sub, std::uint32_t& value) {
-  P::SdoRequest expect;
-  expect.kind = P::SdoRequest::Kind::kUpload;
-  expect.address = {index, sub};
-  P::SdoResponse r;
-  if (!transfer(P::sdo_upload_request(node_, expect.address), expect, r)) return false;
-  value = r.data;
+bool SdoClient::send(const P::CanFrame& frame, P::SdoAddress address) {
+  if (bus_.send(frame) == bus::BusStatus::kOk) return true;
+  failure_ = {P::Error::kGeneral, 0, where(address) + ": send failed: " + bus_.last_error()};
+  return false;
+}
+
+bool SdoClient::await(P::SdoAddress address, bool segments, P::SdoServerFrame& frame) {
+  using Kind = P::SdoServerFrame::Kind;
+  const auto deadline = now_ms() + timeout_ms_;
+  for (;;) {
+    const auto left = deadline - now_ms();
+    if (left <= 0) break;
+    bus::RxFrame rx;
+    const auto s = bus_.receive(rx, static_cast<int>(left));
+    if (s == bus::BusStatus::kTimeout) break;
+    if (s != bus::BusStatus::kOk) {
+      failure_ = {P::Error::kGeneral, 0, where(address) + ": " + bus_.last_error()};
+      return false;
+    }
+    const auto parsed = P::parse_sdo_server_frame(node_, rx.frame);
+    if (!parsed) continue;  // not an SDO response from our node
+    const bool segment =
+        parsed->kind == Kind::kUploadSegment || parsed->kind == Kind::kDownloadSegmentAck;
+    const bool ours = parsed->kind == Kind::kAbort
+                          ? segments || parsed->address == address
+                          : segment == segments && (segment || parsed->address == address);
+    if (!ours) continue;
+    frame = *parsed;
+    return true;
+  }
+  failure_ = {P::Error::kTimeout, 0,
+              where(address) + ": no SDO response from node " + std::to_string(node_) + " within " +
+                  std::to_string(timeout_ms_) + " ms"};
+  return false;
+}
+
+bool SdoClient::server_aborted(P::SdoAddress address, std::uint32_t code) {
+  failure_ = {P::Error::kAborted, code, abort_text(address, code)};
+  return false;
+}
+
+bool SdoClient::client_abort(P::SdoAddress address, P::Error error, const std::string& why) {
+  const std::uint32_t code = P::sdo_abort_code(error);
+  char buf[48];
+  std::snprintf(buf, sizeof buf, " (client abort 0x%08X)", code);
+  if (!send(P::sdo_client_abort(node_, address, code), address)) return false;
+  failure_ = {error, 0, where(address) + ": " + why + buf};
+  return false;
+}
+
+bool SdoClient::upload(P::SdoAddress address, std::vector<std::uint8_t>& value,
+                       std::size_t max_bytes, P::Error too_long) {
+  using Kind = P::SdoServerFrame::Kind;
+  if (!send(P::sdo_upload_request(node_, address), address)) return false;
+  P::SdoServerFrame r;
+  if (!await(address, false, r)) return false;
+  if (r.kind == Kind::kAbort) return server_aborted(address, r.data);
+  if (r.kind == Kind::kUploadExpedited) {
+    value.clear();
+    for (std::uint32_t i = 0; i < r.size; ++i)
+      value.push_back(static_cast<std::uint8_t>(r.data >> (8 * i)));
+    return true;
+  }
+  if (r.kind != Kind::kUploadInitiate) {
+    failure_ = {P::Error::kUnexpected, 0, where(address) + ": unexpected response"};
+    return false;
+  }
+  const bool sized = r.size_indicated;
+  const std::uint32_t size = r.size;
+  auto too_long_text = [&](std::size_t n) {
+    return "value is " + std::to_string(n) + " bytes, more than the " + std::to_string(max_bytes) +
+           " this read takes" + (max_bytes == 4 ? " (use read_bytes)" : "");
+  };
+  if (sized && size > max_bytes) return client_abort(address, too_long, too_long_text(size));
+  std::vector<std::uint8_t> bytes;
+  bool toggle = false;
+  for (;;) {
+    if (!send(P::sdo_upload_segment_request(node_, toggle), address)) return false;
+    if (!await(address, true, r)) {
+      if (failure_.error == P::Error::kTimeout)
+        (void)bus_.send(P::sdo_client_abort(node_, address, P::sdo_abort_code(P::Error::kTimeout)));
+      return false;
+    }
+    if (r.kind == Kind::kAbort) return server_aborted(address, r.data);
+    if (r.kind != Kind::kUploadSegment)
+      return client_abort(address, P::Error::kUnexpected, "unexpected response");
+    if (r.toggle != toggle)
+      return client_abort(address, P::Error::kToggleBit, "toggle bit not alternated");
+    const auto data = r.segment_data();
+    bytes.insert(bytes.end(), data.begin(), data.end());
+    if (bytes.size() > max_bytes)
+      return client_abort(address, too_long, too_long_text(bytes.size()));
+    if (sized && (bytes.size() > size || (r.last && bytes.size() != size)))
+      return client_abort(address, P::Error::kLengthMismatch,
+                          "received " + std::to_string(bytes.size()) +
+                              " bytes, the server indicated " + std::to_string(size));
+    if (r.last) break;
+    toggle = !toggle;
+  }
+  value = std::move(bytes);
   return true;
+}
+
+bool SdoClient::download_segmented(P::SdoAddress address, std::span<const std::uint8_t> value) {
+  using Kind = P::SdoServerFrame::Kind;
+  const auto size = static_cast<std::uint32_t>(value.size());
+  if (!send(P::sdo_download_initiate_request(node_, address, size), address)) return false;
+  P::SdoServerFrame r;
+  if (!await(address, false, r)) return false;
+  if (r.kind == Kind::kAbort) return server_aborted(address, r.data);
+  if (r.kind != Kind::kDownloadInitiateAck)
+    return client_abort(address, P::Error::kUnexpected, "unexpected response");
+  std::size_t offset = 0;
+  bool toggle = false;
+  for (;;) {
+    const std::size_t count = std::min(P::kSdoSegmentBytes, value.size() - offset);
+    const bool last = offset + count == value.size();
+    if (!send(P::sdo_download_segment_request(node_, toggle, value.subspan(offset, count), last),
+              address))
+      return false;
+    if (!await(address, true, r)) {
+      if (failure_.error == P::Error::kTimeout)
+        (void)bus_.send(P::sdo_client_abort(node_, address, P::sdo_abort_code(P::Error::kTimeout)));
+      return false;
+    }
+    if (r.kind == Kind::kAbort) return server_aborted(address, r.data);
+    if (r.kind != Kind::kDownloadSegmentAck)
+      return client_abort(address, P::Error::kUnexpected, "unexpected response");
+    if (r.toggle != toggle)
+      return client_abort(address, P::Error::kToggleBit, "toggle bit not alternated");
+    if (last) return true;
+    offset += count;
+    toggle = !toggle;
+  }
+}
+
+bool SdoClient::read(std::uint16_t index, std::uint8_t sub, std::uint32_t& value) {
+  std::vector<std::uint8_t> bytes;
+  if (!upload({index, sub}, bytes, 4, P::Error::kLengthTooHigh)) return false;
+  value = little_endian(bytes);
+  return true;
+}
+
+bool SdoClient::read_bytes(std::uint16_t index, std::uint8_t sub,
+                           std::vector<std::uint8_t>& value) {
+  return upload({index, sub}, value, kMaxUploadBytes, P::Error::kOutOfMemory);
+}
+
+bool SdoClient::write_bytes(std::uint16_t index, std::uint8_t sub,
+                            std::span<const std::uint8_t> value) {
+  if (value.empty() || value.size() > 4) return download_segmented({index, sub}, value);
+  std::uint32_t raw = 0;
+  for (std::size_t i = 0; i < value.size(); ++i)
+    raw |= static_cast<std::uint32_t>(value[i]) << (8 * i);
+  return write(index, sub, raw, static_cast<std::uint8_t>(value.size()));
 }
 
 bool SdoClient::write(std::uint16_t index, std::uint8_t sub, std::uint32_t value,

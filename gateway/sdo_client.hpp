@@ -1,11 +1,17 @@
-// A CiA 301 expedited SDO client over the CAN interface, typed by the object dictionary table,
-// plus the security unlock (0x2300) and the node discovery the gateway's subcommands share.
+// A CiA 301 SDO client over the CAN interface (expedited, and segmented for values longer than 4
+// bytes: CiA 301 §7.2.4.3.3-6, frame layouts at the top of protocol/sdo.hpp), typed by the object
+// dictionary table, plus the security unlock (0x2300) and the node discovery the gateway's
+// subcommands share. The client aborts a segmented transfer it cannot continue (toggle bit
+// 0x05030000, length 0x06070010, too long 0x05040005 / 0x06070012, timeout 0x05040000, unexpected
+// response 0x05040001), as node-canopen's sdo_client.js and CANopenNode's CO_SDOclient.c do.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "bus/can_iface.hpp"
 #include "protocol/error.hpp"
@@ -27,8 +33,16 @@ class SdoClient {
   // `bus` must outlive the client; responses are awaited up to timeout_ms.
   SdoClient(bus::CanIface& bus, int node, int timeout_ms = 1000);
 
-  // Reads index:sub; the raw little-endian value.
+  // Bytes read_bytes() accepts at most (longer: the client aborts with 0x05040005).
+  static constexpr std::size_t kMaxUploadBytes = 65536;
+
+  // Reads index:sub; the raw little-endian value. A segmented answer of at most 4 bytes is read
+  // to its end; a longer one fails with kLengthTooHigh (the client aborts with 0x06070012).
   bool read(std::uint16_t index, std::uint8_t sub, std::uint32_t& value);
+  // Reads index:sub's bytes, expedited or segmented (whichever the server answers).
+  bool read_bytes(std::uint16_t index, std::uint8_t sub, std::vector<std::uint8_t>& value);
+  // Writes `value` to index:sub: expedited for 1..4 bytes, segmented otherwise (0 or > 4).
+  bool write_bytes(std::uint16_t index, std::uint8_t sub, std::span<const std::uint8_t> value);
   // Writes `size` bytes (1..4) of `value` to index:sub.
   bool write(std::uint16_t index, std::uint8_t sub, std::uint32_t value, std::uint8_t size);
   // Typed by the table: reads `entry` as a physical value.
@@ -49,6 +63,21 @@ class SdoClient {
  private:
   bool transfer(const protocol::CanFrame& request, const protocol::SdoRequest& expect,
                 protocol::SdoResponse& response);
+  // Sends one request; false (failure_ filled) when the bus refuses it.
+  bool send(const protocol::CanFrame& frame, protocol::SdoAddress address);
+  // Waits for the server's next frame: an initiate response for `address` (segments false) or a
+  // segment (segments true); an abort for `address` (or any abort while segments). False on
+  // timeout or a bus error (failure_ filled).
+  bool await(protocol::SdoAddress address, bool segments, protocol::SdoServerFrame& frame);
+  // Uploads index:sub; more than max_bytes: the client aborts with `too_long`.
+  bool upload(protocol::SdoAddress address, std::vector<std::uint8_t>& value, std::size_t max_bytes,
+              protocol::Error too_long);
+  // Segmented download of `value`.
+  bool download_segmented(protocol::SdoAddress address, std::span<const std::uint8_t> value);
+  // Fills failure_ for a server abort; false.
+  bool server_aborted(protocol::SdoAddress address, std::uint32_t code);
+  // Sends a client abort for `error` and fills failure_ with `why`; false.
+  bool client_abort(protocol::SdoAddress address, protocol::Error error, const std::string& why);
   bus::CanIface& bus_;
   int node_;
   int timeout_ms_;

@@ -54,6 +54,10 @@ std::uint32_t sdo_abort_code(Error error) {
       return 0x05040001;
     case Error::kGeneral:
       return 0x08000000;
+    case Error::kToggleBit:
+      return 0x05030000;
+    case Error::kOutOfMemory:
+      return 0x05040005;
   }
   return 0x08000000;
 }
@@ -139,6 +143,10 @@ const char* to_string(Error error) {
       return "unexpected response";
     case Error::kGeneral:
       return "general error";
+    case Error::kToggleBit:
+      return "toggle bit not alternated";
+    case Error::kOutOfMemory:
+      return "out of memory";
   }
   return "unknown error";
 }

@@ -33,12 +33,16 @@ namespace inclino::protocol {
 //  kInvalidParams     parameters fail validation (calibration)     0x06090030   03
 //  kCannotStore       the parameter store failed / bad signature   0x08000020   04
 //  kHardware          access failed because of a sensor fault      0x06060000   04
-//  kTimeout           client: no SDO response in time              0x05040000   04
+//  kTimeout           no SDO response in time (client); segmented  0x05040000   04
+//                     transfer idle too long (server)
 //  kAborted           client: the server answered with an abort    (its code)   04
 //  kUnexpected        client: response does not match the request  0x05040001   04
 //  kGeneral           anything else                                0x08000000   04
+//  kToggleBit         SDO segment toggle bit not alternated        0x05030000   04
+//  kOutOfMemory       SDO transfer longer than the buffer          0x05040005   04
 //
 // "(ignored)": a server does not answer such frames (it counts them in 0x2500:1).
+// kGeneral is not the last value: kLastError is (loops over every Error run to it).
 enum class Error : std::uint8_t {
   kWrongDlc,
   kWrongId,
@@ -66,7 +70,12 @@ enum class Error : std::uint8_t {
   kAborted,
   kUnexpected,
   kGeneral,
+  kToggleBit,
+  kOutOfMemory,
 };
+
+// The last Error value (a loop over every Error runs from 0 to it).
+inline constexpr Error kLastError = Error::kOutOfMemory;
 
 // Modbus exception codes (Modbus Application Protocol v1.1b3 §7).
 enum class ModbusException : std::uint8_t {

@@ -1,5 +1,6 @@
 #include "protocol/sdo.hpp"
 
+#include <algorithm>
 #include <array>
 
 #include "protocol/frames.hpp"
@@ -70,6 +71,28 @@ constexpr std::array kAbortCodes = std::to_array<AbortCodeInfo>({
     {0x08000022, "data cannot be transferred or stored because of the present device state"},
     {0x08000024, "no data available"},
 });
+
+// Copies `data` (at most 7 bytes) into bytes 1-7 of a segment and returns cs bits n and c.
+std::uint8_t put_segment(CanFrame& f, std::span<const std::uint8_t> data, bool last) {
+  const std::size_t count = std::min(data.size(), kSdoSegmentBytes);
+  for (std::size_t i = 0; i < count; ++i) f.data[1 + i] = data[i];
+  return static_cast<std::uint8_t>(((kSdoSegmentBytes - count) << 1) | (last ? 0x01 : 0x00));
+}
+
+// Reads the 7 - n data bytes of a segment (cs bits 3..1 are n).
+template <class Frame>
+void get_segment(const CanFrame& f, Frame& out) {
+  out.segment_size = static_cast<std::uint8_t>(kSdoSegmentBytes - ((f.data[0] >> 1) & 0x07));
+  for (std::size_t i = 0; i < out.segment_size; ++i) out.segment[i] = f.data[1 + i];
+}
+
+CanFrame segment_frame(std::uint32_t base, int node, std::uint8_t cs) {
+  return sdo_frame(base, node, cs, SdoAddress{}, 0);
+}
+
+std::uint8_t toggle_bit(bool toggle) {
+  return toggle ? 0x10 : 0x00;
+}
 
 }  // namespace
 
@@ -147,6 +170,150 @@ CanFrame sdo_abort_for(int node, const CanFrame& request_frame, Error error) {
   std::uint32_t code = sdo_abort_code(error);
   if (code == 0) code = 0x08000000;
   return sdo_server_abort(node, sdo_address_of(request_frame), code);
+}
+
+Result<SdoClientFrame> parse_sdo_client_frame(int node, const CanFrame& f) {
+  if (auto s = check_id(kSdoRxBase, node, f); !s) return s.error();
+  using Kind = SdoClientFrame::Kind;
+  const std::uint8_t cs = f.data[0];
+  SdoClientFrame r;
+  switch (cs >> 5) {
+    case 0:  // download segment 000t nnnc
+      r.kind = Kind::kDownloadSegment;
+      r.toggle = (cs & 0x10) != 0;
+      r.last = (cs & 0x01) != 0;
+      get_segment(f, r);
+      return r;
+    case 1: {  // initiate download 001x nnes
+      if (cs & 0x10) return Error::kInvalidCommand;
+      const bool expedited = (cs & 0x02) != 0;
+      const auto n = static_cast<std::uint8_t>((cs >> 2) & 0x03);
+      r.address = sdo_address_of(f);
+      r.size_indicated = (cs & 0x01) != 0;
+      if (!r.size_indicated && n != 0) return Error::kInvalidCommand;  // n only valid with s
+      if (expedited) {
+        r.kind = Kind::kDownloadExpedited;
+        r.size = r.size_indicated ? 4u - n : 0u;
+        r.data =
+            r.size_indicated ? mask(data_of(f), static_cast<std::uint8_t>(r.size)) : data_of(f);
+      } else {
+        if (n != 0) return Error::kInvalidCommand;  // n only valid for expedited
+        r.kind = Kind::kDownloadInitiate;
+        r.size = r.size_indicated ? data_of(f) : 0;
+      }
+      return r;
+    }
+    case 2:  // initiate upload 0100 0000
+      if (cs != kSdoUploadRequest) return Error::kInvalidCommand;
+      r.kind = Kind::kUploadInitiate;
+      r.address = sdo_address_of(f);
+      return r;
+    case 3:  // upload segment 011t 0000
+      if (cs & 0x0F) return Error::kInvalidCommand;
+      r.kind = Kind::kUploadSegment;
+      r.toggle = (cs & 0x10) != 0;
+      return r;
+    case 4:  // abort 1000 0000
+      if (cs != kSdoAbort) return Error::kInvalidCommand;
+      r.kind = Kind::kAbort;
+      r.address = sdo_address_of(f);
+      r.data = data_of(f);
+      return r;
+    case 5:
+      r.kind = Kind::kBlockUpload;
+      r.address = sdo_address_of(f);
+      return r;
+    case 6:
+      r.kind = Kind::kBlockDownload;
+      r.address = sdo_address_of(f);
+      return r;
+    default:
+      return Error::kInvalidCommand;
+  }
+}
+
+Result<SdoServerFrame> parse_sdo_server_frame(int node, const CanFrame& f) {
+  if (auto s = check_id(kSdoTxBase, node, f); !s) return s.error();
+  using Kind = SdoServerFrame::Kind;
+  const std::uint8_t cs = f.data[0];
+  SdoServerFrame r;
+  switch (cs >> 5) {
+    case 0:  // upload segment 000t nnnc
+      r.kind = Kind::kUploadSegment;
+      r.toggle = (cs & 0x10) != 0;
+      r.last = (cs & 0x01) != 0;
+      get_segment(f, r);
+      return r;
+    case 1:  // download segment response 001t 0000
+      if (cs & 0x0F) return Error::kMalformed;
+      r.kind = Kind::kDownloadSegmentAck;
+      r.toggle = (cs & 0x10) != 0;
+      return r;
+    case 2: {  // initiate upload response 010x nnes
+      if (cs & 0x10) return Error::kMalformed;
+      const auto n = static_cast<std::uint8_t>((cs >> 2) & 0x03);
+      r.address = sdo_address_of(f);
+      r.size_indicated = (cs & 0x01) != 0;
+      if (cs & 0x02) {  // expedited; without s the client takes all 4 bytes
+        r.kind = Kind::kUploadExpedited;
+        r.size = r.size_indicated ? 4u - n : 4u;
+        r.data = mask(data_of(f), static_cast<std::uint8_t>(r.size));
+      } else {
+        if (n != 0) return Error::kMalformed;
+        r.kind = Kind::kUploadInitiate;
+        r.size = r.size_indicated ? data_of(f) : 0;
+      }
+      return r;
+    }
+    case 3:  // initiate download response 0110 0000
+      if (cs & 0x1F) return Error::kMalformed;
+      r.kind = Kind::kDownloadInitiateAck;
+      r.address = sdo_address_of(f);
+      return r;
+    case 4:  // abort 1000 0000
+      if (cs != kSdoAbort) return Error::kMalformed;
+      r.kind = Kind::kAbort;
+      r.address = sdo_address_of(f);
+      r.data = data_of(f);
+      return r;
+    default:  // block responses (scs 5, 6), scs 7
+      return Error::kInvalidCommand;
+  }
+}
+
+CanFrame sdo_download_initiate_request(int node, SdoAddress address, std::uint32_t size,
+                                       bool size_indicated) {
+  return sdo_frame(kSdoRxBase, node,
+                   size_indicated ? kSdoDownloadSegmented : kSdoDownloadSegmentedUnsized, address,
+                   size_indicated ? size : 0);
+}
+
+CanFrame sdo_download_segment_request(int node, bool toggle, std::span<const std::uint8_t> data,
+                                      bool last) {
+  CanFrame f = segment_frame(kSdoRxBase, node, 0);
+  f.data[0] = static_cast<std::uint8_t>(toggle_bit(toggle) | put_segment(f, data, last));
+  return f;
+}
+
+CanFrame sdo_upload_segment_request(int node, bool toggle) {
+  return segment_frame(kSdoRxBase, node,
+                       static_cast<std::uint8_t>(kSdoUploadSegmentRequest | toggle_bit(toggle)));
+}
+
+CanFrame sdo_upload_initiate_response(int node, SdoAddress address, std::uint32_t size) {
+  return sdo_frame(kSdoTxBase, node, kSdoUploadSegmented, address, size);
+}
+
+CanFrame sdo_upload_segment_response(int node, bool toggle, std::span<const std::uint8_t> data,
+                                     bool last) {
+  CanFrame f = segment_frame(kSdoTxBase, node, 0);
+  f.data[0] = static_cast<std::uint8_t>(toggle_bit(toggle) | put_segment(f, data, last));
+  return f;
+}
+
+CanFrame sdo_download_segment_response(int node, bool toggle) {
+  return segment_frame(kSdoTxBase, node,
+                       static_cast<std::uint8_t>(kSdoDownloadSegmentResponse | toggle_bit(toggle)));
 }
 
 SdoAddress sdo_address_of(const CanFrame& f) {

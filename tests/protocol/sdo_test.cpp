@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstring>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "protocol/frames.hpp"
 
@@ -213,6 +215,269 @@ TEST(ProtoDocExamples, FramesAsPrinted) {
   EXPECT_EQ(dump(sdo_upload_response(1, {0x6010, 0}, 1234, 2)), "581#4B106000D2040000");
   EXPECT_EQ(dump(sdo_abort_for(1, sdo_download_request(1, {0x2400, 1}, 1500, 2), Error::kLocked)),
             "581#8000240122000008");
+}
+
+}  // namespace
+}  // namespace inclino::protocol
+
+// Segmented transfer codecs (CiA 301 §7.2.4.3.3-6): every frame written out by hand.
+namespace inclino::protocol {
+namespace {
+
+using Bytes8 = std::array<std::uint8_t, 8>;
+
+CanFrame frame_of(std::uint32_t id, Bytes8 bytes) {
+  CanFrame f;
+  f.id = id;
+  f.dlc = 8;
+  f.data = bytes;
+  return f;
+}
+
+std::vector<std::uint8_t> text_bytes(const char* s) {
+  return std::vector<std::uint8_t>(s, s + std::strlen(s));
+}
+
+TEST(ProtoSdoSegmented, ClientBuilders) {
+  const SdoAddress a{0x1008, 0};
+  CanFrame f = sdo_download_initiate_request(5, a, 20);
+  EXPECT_EQ(f.id, 0x605u);
+  EXPECT_EQ(f.dlc, 8);
+  EXPECT_EQ(f.data, (Bytes8{0x21, 0x08, 0x10, 0x00, 0x14, 0x00, 0x00, 0x00}));
+  f = sdo_download_initiate_request(5, a, 20, false);
+  EXPECT_EQ(f.data, (Bytes8{0x20, 0x08, 0x10, 0x00, 0x00, 0x00, 0x00, 0x00}));
+  f = sdo_download_initiate_request(5, {0x2F00, 1}, 0x01020304);
+  EXPECT_EQ(f.data, (Bytes8{0x21, 0x00, 0x2F, 0x01, 0x04, 0x03, 0x02, 0x01}));
+
+  const auto abc = text_bytes("ABCDEFGHIJ");
+  // t=0, n=0, c=0: 7 bytes, more to come.
+  f = sdo_download_segment_request(5, false, std::span(abc).first(7), false);
+  EXPECT_EQ(f.id, 0x605u);
+  EXPECT_EQ(f.data, (Bytes8{0x00, 'A', 'B', 'C', 'D', 'E', 'F', 'G'}));
+  // t=1, n=4, c=1: 0x10 | 4 << 1 | 1 = 0x19.
+  f = sdo_download_segment_request(5, true, std::span(abc).subspan(7, 3), true);
+  EXPECT_EQ(f.data, (Bytes8{0x19, 'H', 'I', 'J', 0x00, 0x00, 0x00, 0x00}));
+  // t=0, n=0, c=1: 0x01.
+  f = sdo_download_segment_request(5, false, std::span(abc).first(7), true);
+  EXPECT_EQ(f.data[0], 0x01);
+  // t=1, n=7, c=1, no data: 0x1F.
+  f = sdo_download_segment_request(5, true, {}, true);
+  EXPECT_EQ(f.data, (Bytes8{0x1F, 0, 0, 0, 0, 0, 0, 0}));
+  // More than 7 bytes: the first 7.
+  f = sdo_download_segment_request(5, false, abc, false);
+  EXPECT_EQ(f.data, (Bytes8{0x00, 'A', 'B', 'C', 'D', 'E', 'F', 'G'}));
+
+  EXPECT_EQ(sdo_upload_segment_request(5, false).data, (Bytes8{0x60, 0, 0, 0, 0, 0, 0, 0}));
+  EXPECT_EQ(sdo_upload_segment_request(5, true).data, (Bytes8{0x70, 0, 0, 0, 0, 0, 0, 0}));
+  EXPECT_EQ(sdo_upload_segment_request(5, true).id, 0x605u);
+}
+
+TEST(ProtoSdoSegmented, ServerBuilders) {
+  CanFrame f = sdo_upload_initiate_response(5, {0x1008, 0}, 20);
+  EXPECT_EQ(f.id, 0x585u);
+  EXPECT_EQ(f.data, (Bytes8{0x41, 0x08, 0x10, 0x00, 0x14, 0x00, 0x00, 0x00}));
+  const auto txt = text_bytes("Inclino IT-2 CANopen");
+  f = sdo_upload_segment_response(5, false, std::span(txt).first(7), false);
+  EXPECT_EQ(f.id, 0x585u);
+  EXPECT_EQ(f.data, (Bytes8{0x00, 'I', 'n', 'c', 'l', 'i', 'n', 'o'}));
+  f = sdo_upload_segment_response(5, true, std::span(txt).subspan(7, 7), false);
+  EXPECT_EQ(f.data, (Bytes8{0x10, ' ', 'I', 'T', '-', '2', ' ', 'C'}));
+  // t=0, n=1, c=1: 0x03.
+  f = sdo_upload_segment_response(5, false, std::span(txt).subspan(14), true);
+  EXPECT_EQ(f.data, (Bytes8{0x03, 'A', 'N', 'o', 'p', 'e', 'n', 0x00}));
+  // t=1, n=6, c=1: 0x1D.
+  f = sdo_upload_segment_response(5, true, std::span(txt).first(1), true);
+  EXPECT_EQ(f.data, (Bytes8{0x1D, 'I', 0, 0, 0, 0, 0, 0}));
+  // t=1, n=0, c=1: 0x11.
+  EXPECT_EQ(sdo_upload_segment_response(5, true, std::span(txt).first(7), true).data[0], 0x11);
+  // t=0, n=7, c=1: 0x0F (an empty value).
+  EXPECT_EQ(sdo_upload_segment_response(5, false, {}, true).data,
+            (Bytes8{0x0F, 0, 0, 0, 0, 0, 0, 0}));
+
+  EXPECT_EQ(sdo_download_segment_response(5, false).data, (Bytes8{0x20, 0, 0, 0, 0, 0, 0, 0}));
+  EXPECT_EQ(sdo_download_segment_response(5, true).data, (Bytes8{0x30, 0, 0, 0, 0, 0, 0, 0}));
+  EXPECT_EQ(sdo_download_segment_response(5, true).id, 0x585u);
+}
+
+TEST(ProtoSdoSegmented, ParsesClientFrames) {
+  using K = SdoClientFrame::Kind;
+  auto parse = [](Bytes8 b) { return parse_sdo_client_frame(5, frame_of(0x605, b)); };
+
+  auto r = parse({0x40, 0x08, 0x10, 0x00, 0, 0, 0, 0});
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->kind, K::kUploadInitiate);
+  EXPECT_EQ(r->address, (SdoAddress{0x1008, 0}));
+
+  r = parse({0x2F, 0x17, 0x10, 0x00, 0x05, 0xAA, 0xBB, 0xCC});  // expedited, 1 byte
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->kind, K::kDownloadExpedited);
+  EXPECT_EQ(r->address, (SdoAddress{0x1017, 0}));
+  EXPECT_TRUE(r->size_indicated);
+  EXPECT_EQ(r->size, 1u);
+  EXPECT_EQ(r->data, 0x05u);
+  r = parse({0x2B, 0x17, 0x10, 0x00, 0xF4, 0x01, 0xBB, 0xCC});  // 2 bytes
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->size, 2u);
+  EXPECT_EQ(r->data, 0x01F4u);
+  r = parse({0x22, 0x17, 0x10, 0x00, 0x01, 0x02, 0x03, 0x04});  // expedited, size not indicated
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->kind, K::kDownloadExpedited);
+  EXPECT_FALSE(r->size_indicated);
+  EXPECT_EQ(r->size, 0u);
+  EXPECT_EQ(r->data, 0x04030201u);
+
+  r = parse({0x21, 0x00, 0x2F, 0x01, 0x14, 0x00, 0x00, 0x00});  // segmented, 20 bytes
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->kind, K::kDownloadInitiate);
+  EXPECT_EQ(r->address, (SdoAddress{0x2F00, 1}));
+  EXPECT_TRUE(r->size_indicated);
+  EXPECT_EQ(r->size, 20u);
+  r = parse({0x20, 0x00, 0x2F, 0x01, 0x14, 0x00, 0x00, 0x00});  // segmented, no size
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->kind, K::kDownloadInitiate);
+  EXPECT_FALSE(r->size_indicated);
+  EXPECT_EQ(r->size, 0u);
+
+  r = parse({0x10, 'A', 'B', 'C', 'D', 'E', 'F', 'G'});  // t=1, n=0, c=0
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->kind, K::kDownloadSegment);
+  EXPECT_TRUE(r->toggle);
+  EXPECT_FALSE(r->last);
+  EXPECT_EQ(std::vector<std::uint8_t>(r->segment_data().begin(), r->segment_data().end()),
+            text_bytes("ABCDEFG"));
+  r = parse({0x0B, 'A', 'B', 0x77, 0x77, 0x77, 0x77, 0x77});  // t=0, n=5, c=1: 2 bytes
+  ASSERT_TRUE(r.ok());
+  EXPECT_FALSE(r->toggle);
+  EXPECT_TRUE(r->last);
+  EXPECT_EQ(r->segment_size, 2);
+  EXPECT_EQ(r->segment[0], 'A');
+  EXPECT_EQ(r->segment[1], 'B');
+  r = parse({0x0F, 0, 0, 0, 0, 0, 0, 0});  // n=7, c=1: no data
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->segment_size, 0);
+  EXPECT_TRUE(r->last);
+
+  r = parse({0x60, 0, 0, 0, 0, 0, 0, 0});
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->kind, K::kUploadSegment);
+  EXPECT_FALSE(r->toggle);
+  r = parse({0x70, 0, 0, 0, 0, 0, 0, 0});
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->kind, K::kUploadSegment);
+  EXPECT_TRUE(r->toggle);
+
+  r = parse({0x80, 0x08, 0x10, 0x00, 0x00, 0x00, 0x04, 0x05});
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->kind, K::kAbort);
+  EXPECT_EQ(r->address, (SdoAddress{0x1008, 0}));
+  EXPECT_EQ(r->data, 0x05040000u);
+
+  // Block upload initiate (ccs 5: 0xA0, with CRC 0xA4) and block download initiate (ccs 6: 0xC0,
+  // 0xC6 with CRC and size) are recognised as block requests.
+  for (std::uint8_t cs : {0xA0, 0xA4, 0xA3}) {
+    r = parse({cs, 0x08, 0x10, 0x00, 0x7F, 0x00, 0, 0});
+    ASSERT_TRUE(r.ok()) << int(cs);
+    EXPECT_EQ(r->kind, K::kBlockUpload);
+    EXPECT_EQ(r->address, (SdoAddress{0x1008, 0}));
+  }
+  for (std::uint8_t cs : {0xC0, 0xC6, 0xC1}) {
+    r = parse({cs, 0x00, 0x2F, 0x01, 0x14, 0, 0, 0});
+    ASSERT_TRUE(r.ok()) << int(cs);
+    EXPECT_EQ(r->kind, K::kBlockDownload);
+  }
+
+  // ccs 7, reserved bit 4 of an initiate download, n without s, n with a segmented initiate,
+  // reserved bits of initiate upload / upload segment / abort.
+  for (std::uint8_t cs :
+       {0xE0, 0xFF, 0x30, 0x33, 0x26, 0x24, 0x2C, 0x41, 0x50, 0x61, 0x68, 0x81, 0x90}) {
+    EXPECT_EQ(parse({cs, 0x08, 0x10, 0, 0, 0, 0, 0}).error(), Error::kInvalidCommand) << int(cs);
+  }
+  CanFrame f = frame_of(0x605, {0x40, 0x08, 0x10, 0, 0, 0, 0, 0});
+  f.dlc = 7;
+  EXPECT_EQ(parse_sdo_client_frame(5, f).error(), Error::kWrongDlc);
+  EXPECT_EQ(parse_sdo_client_frame(6, frame_of(0x605, {0x40})).error(), Error::kWrongId);
+  EXPECT_EQ(parse_sdo_client_frame(5, frame_of(0x585, {0x40})).error(), Error::kWrongId);
+}
+
+TEST(ProtoSdoSegmented, ParsesServerFrames) {
+  using K = SdoServerFrame::Kind;
+  auto parse = [](Bytes8 b) { return parse_sdo_server_frame(5, frame_of(0x585, b)); };
+
+  auto r = parse({0x41, 0x08, 0x10, 0x00, 0x14, 0x00, 0x00, 0x00});
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->kind, K::kUploadInitiate);
+  EXPECT_EQ(r->address, (SdoAddress{0x1008, 0}));
+  EXPECT_TRUE(r->size_indicated);
+  EXPECT_EQ(r->size, 20u);
+  r = parse({0x40, 0x08, 0x10, 0x00, 0x14, 0x00, 0x00, 0x00});
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->kind, K::kUploadInitiate);
+  EXPECT_FALSE(r->size_indicated);
+  EXPECT_EQ(r->size, 0u);
+
+  r = parse({0x4F, 0x10, 0x60, 0x00, 0x2A, 0xFF, 0xFF, 0xFF});  // expedited, 1 byte
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->kind, K::kUploadExpedited);
+  EXPECT_EQ(r->size, 1u);
+  EXPECT_EQ(r->data, 0x2Au);
+  r = parse({0x43, 0x10, 0x60, 0x00, 0x01, 0x02, 0x03, 0x04});
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->size, 4u);
+  EXPECT_EQ(r->data, 0x04030201u);
+  r = parse({0x42, 0x10, 0x60, 0x00, 0x01, 0x02, 0x03, 0x04});  // size not indicated: 4
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->kind, K::kUploadExpedited);
+  EXPECT_EQ(r->size, 4u);
+
+  r = parse({0x00, 'I', 'n', 'c', 'l', 'i', 'n', 'o'});
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->kind, K::kUploadSegment);
+  EXPECT_FALSE(r->toggle);
+  EXPECT_FALSE(r->last);
+  EXPECT_EQ(std::vector<std::uint8_t>(r->segment_data().begin(), r->segment_data().end()),
+            text_bytes("Inclino"));
+  r = parse({0x1D, 'H', 0, 0, 0, 0, 0, 0});  // t=1, n=6, c=1
+  ASSERT_TRUE(r.ok());
+  EXPECT_TRUE(r->toggle);
+  EXPECT_TRUE(r->last);
+  EXPECT_EQ(r->segment_size, 1);
+  EXPECT_EQ(r->segment[0], 'H');
+  r = parse({0x03, 'A', 'N', 'o', 'p', 'e', 'n', 0});  // t=0, n=1, c=1
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->segment_size, 6);
+  EXPECT_TRUE(r->last);
+
+  r = parse({0x20, 0, 0, 0, 0, 0, 0, 0});
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->kind, K::kDownloadSegmentAck);
+  EXPECT_FALSE(r->toggle);
+  r = parse({0x30, 0, 0, 0, 0, 0, 0, 0});
+  ASSERT_TRUE(r.ok());
+  EXPECT_TRUE(r->toggle);
+
+  r = parse({0x60, 0x00, 0x2F, 0x01, 0, 0, 0, 0});
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->kind, K::kDownloadInitiateAck);
+  EXPECT_EQ(r->address, (SdoAddress{0x2F00, 1}));
+
+  r = parse({0x80, 0x08, 0x10, 0x00, 0x00, 0x00, 0x03, 0x05});
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->kind, K::kAbort);
+  EXPECT_EQ(r->data, 0x05030000u);
+
+  // Reserved bits: download segment response, initiate upload (bit 4; n without e), initiate
+  // download response, abort.
+  for (std::uint8_t cs : {0x21, 0x28, 0x53, 0x44, 0x48, 0x61, 0x70, 0x81}) {
+    EXPECT_EQ(parse({cs, 0, 0, 0, 0, 0, 0, 0}).error(), Error::kMalformed) << int(cs);
+  }
+  // Block responses (scs 5, 6) and scs 7: not for this client.
+  for (std::uint8_t cs : {0xA4, 0xA2, 0xC4, 0xC6, 0xE0}) {
+    EXPECT_EQ(parse({cs, 0, 0, 0, 0, 0, 0, 0}).error(), Error::kInvalidCommand) << int(cs);
+  }
+  EXPECT_EQ(parse_sdo_server_frame(5, frame_of(0x605, {0x60})).error(), Error::kWrongId);
+  CanFrame f = frame_of(0x585, {0x60});
+  f.dlc = 4;
+  EXPECT_EQ(parse_sdo_server_frame(5, f).error(), Error::kWrongDlc);
 }
 
 }  // namespace

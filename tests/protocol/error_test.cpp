@@ -1,0 +1,36 @@
+// The Error enumerators added for segmented SDO, and the kLastError bound.
+#include "protocol/error.hpp"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "protocol/sdo.hpp"
+
+namespace inclino::protocol {
+namespace {
+
+TEST(ProtoErrors, SegmentedTransferCodes) {
+  EXPECT_EQ(sdo_abort_code(Error::kToggleBit), 0x05030000u);
+  EXPECT_EQ(sdo_abort_code(Error::kOutOfMemory), 0x05040005u);
+  EXPECT_EQ(sdo_abort_code(Error::kTimeout), 0x05040000u);
+  EXPECT_EQ(std::string(to_string(Error::kToggleBit)), "toggle bit not alternated");
+  EXPECT_EQ(std::string(to_string(Error::kOutOfMemory)), "out of memory");
+  EXPECT_EQ(modbus_exception(Error::kToggleBit), ModbusException::kServerFailure);
+  EXPECT_EQ(modbus_exception(Error::kOutOfMemory), ModbusException::kServerFailure);
+}
+
+TEST(ProtoErrors, EveryErrorUpToTheLastHasANameAndAKnownCode) {
+  EXPECT_EQ(kLastError, Error::kOutOfMemory);
+  for (int i = 0; i <= static_cast<int>(kLastError); ++i) {
+    const auto e = static_cast<Error>(i);
+    EXPECT_STRNE(to_string(e), "unknown error") << i;
+    const std::uint32_t code = sdo_abort_code(e);
+    if (code != 0) {
+      EXPECT_STRNE(sdo_abort_meaning(code), "unknown abort code") << std::hex << code;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace inclino::protocol

@@ -1,7 +1,7 @@
 # inclino: CAN-bus inclinometer product stack.
 # Layers (one-way): calib (Eigen) <- sim, protocol <- bus <- device, gateway. See the README.
 cmake_minimum_required(VERSION 3.25)
-project(inclino VERSION 0.1.0 LANGUAGES CXX)
+project(inclino VERSION 0.2.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

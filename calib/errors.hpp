@@ -15,7 +15,8 @@ namespace inclino::calib {
 //         -> 0x08000020 "data cannot be transferred or stored to the application".
 //   The capture reasons (position_missing .. residual_too_large) are found by the gateway
 //   before anything is written and never travel over the bus.
-// - Modbus RTU: any refused parameter write answers exception 03 (illegal data value).
+// - Modbus RTU: a commit refused for a range reason answers exception 03 (illegal data value),
+//   for non_finite or ill_conditioned 04 (the protocol errors kInvalidParams, kCannotStore).
 enum class Reason : std::uint8_t {
   position_missing,          // a Table 1 position has no samples
   position_duplicate,        // a position was captured in more than one run

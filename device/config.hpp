@@ -3,12 +3,26 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 
 namespace inclino::device {
 
 // Serial parity of the Modbus RTU line.
 enum class Parity : char { kNone = 'N', kEven = 'E', kOdd = 'O' };
+
+// Node-ID of a unit that LSS has not configured yet (CiA 305): LSS only, no PDOs, no heartbeat.
+inline constexpr std::uint8_t kNodeUnconfigured = 0xFF;
+
+// One TPDO's communication parameter (0x1800..0x1803 sub 1, 2, 3, 5, 6).
+struct TpdoConfig {
+  bool enabled = true;                   // sub 1 bit 31 clear
+  std::uint8_t transmission_type = 254;  // sub 2: 0, 1..240 synchronous; 254/255 event-driven
+  std::uint16_t inhibit_100us = 0;       // sub 3
+  std::uint16_t event_timer_ms = 0;      // sub 5, 0 = off
+  std::uint8_t sync_start = 0;           // sub 6
+  friend bool operator==(const TpdoConfig&, const TpdoConfig&) = default;
+};
 
 struct DeviceConfig {
   // AN4508 parameters in the order of 0x2100:1..12: ACC10 ACC11 ACC12 ACC13 ACC20 .. ACC33
@@ -18,16 +32,31 @@ struct DeviceConfig {
                                     0.0f, 0.0f, 0.0f, 0.001f};
   bool user_calibration = false;  // calibration came from a commit (status bit 0)
 
-  std::uint8_t node_id = 1;            // 1..127
-  std::uint16_t tilt_period_ms = 10;   // 0x1800:5, 0 = off
-  std::uint16_t accel_period_ms = 100; // 0x1801:5, 0 = off
+  std::uint8_t node_id = 1;              // 1..127, or kNodeUnconfigured (set by LSS)
+  std::uint8_t bit_timing_index = 3;     // CiA 301 bit timing table index (3 = 250 kbit/s), by LSS
+  std::uint32_t serial_number = 0;       // 0x1018:4; 0 = not provisioned (derived at start)
   std::uint16_t heartbeat_ms = 1000;   // 0x1017, 0 = off
+  std::uint32_t nmt_startup = 0;         // 0x1F80: bit 2 = 0 starts by itself
+  std::uint16_t sync_cob_id = 0x80;      // 0x1005
+  bool emcy_enabled = true;              // 0x1014 bit 31 clear
+  std::uint16_t emcy_inhibit_100us = 0;  // 0x1015
+  // TPDO communication (TPDO1..4, device/pdo_publisher.hpp): Tilt every 10 ms, Accel every 100 ms,
+  // Raw on every sample of a calibration session, Alarm on every change.
+  std::array<TpdoConfig, 4> tpdo{{{true, 254, 0, 10, 0},  //
+                                  {true, 254, 0, 100, 0},
+                                  {true, 254, 0, 0, 0},
+                                  {true, 254, 0, 0, 0}}};
   std::uint8_t angle_mode = 0;         // 0x2001: 0 full, 1 horizon, 2 euler
   std::uint16_t filter_window = 10;    // 0x2002: moving-average window in samples, 1 = off
 
-  // Zero-set (CiA 410 preset): added to the computed angles, in 0.01 degree.
+  // CiA 410 slope processing: value = (operating bit 0 ? -x : x) + (operating bit 1 ? offset +
+  // differential offset : 0), in 0.01 degree. The offset is what a preset (zero-set) sets.
+  std::uint8_t pitch_operating = 2;
+  std::uint8_t roll_operating = 2;
   std::int16_t pitch_offset_cdeg = 0;
   std::int16_t roll_offset_cdeg = 0;
+  std::int16_t pitch_diff_offset_cdeg = 0;
+  std::int16_t roll_diff_offset_cdeg = 0;
 
   // Tilt alarm (0x2400): |pitch| or |roll| above its limit for debounce_ms raises it; it clears
   // once both are below limit - hysteresis for debounce_ms. Limits in 0.01 degree, 0 = disabled.

@@ -7,20 +7,24 @@
 #include <set>
 #include <string_view>
 
+#include "device/od_binding.hpp"
+#include "protocol/object_dictionary.hpp"
+
 namespace inclino::device {
 
 using nlohmann::json;
 
-// A field added to DeviceConfig must be added here (to_json, from_json, the ranges) and, since
-// the old files lack it, the store format version bumped with a migration (param_store.cpp).
-static_assert(sizeof(DeviceConfig) == 84, "DeviceConfig changed: update config_json.cpp");
+// The stored fields bound to an object dictionary entry are written and range-checked from the
+// binding table (device/od_binding.hpp: store_key, field) and the OD's range; the few without a
+// plain OD field (calibration, identity, enable bits, the Modbus line in physical units) are
+// listed here. A field added to DeviceConfig goes into one of the two, and since older files lack
+// it, the store format version is bumped with a default for the older version (param_store.cpp).
+static_assert(sizeof(DeviceConfig) == 136, "DeviceConfig changed: update config_json.cpp");
 
 namespace {
 
-// Stored ranges (inclusive). Calibration: as the OD's 0x2100 entries (offsets in g, gains in
-// g/LSB). The others follow the comments of device/config.hpp (0 = off where it says so).
-constexpr double kMaxOffsetG = 1.0;
-constexpr double kMaxGainGPerLsb = 0.01;
+constexpr double kMaxOffsetG = 1.0;  // as the OD's 0x2100 entries: offsets in g
+constexpr double kMaxGainGPerLsb = 0.01;  // gains in g/LSB
 constexpr std::array<std::uint32_t, 8> kBauds{1200, 2400, 4800, 9600, 19200, 38400, 57600, 115200};
 
 struct IntRange {
@@ -28,40 +32,32 @@ struct IntRange {
   long long lo;
   long long hi;
 };
-constexpr IntRange kNodeId{"node_id", 1, 127};
-constexpr IntRange kTiltPeriod{"tilt_period_ms", 0, 10000};
-constexpr IntRange kAccelPeriod{"accel_period_ms", 0, 10000};
-constexpr IntRange kHeartbeat{"heartbeat_ms", 0, 65535};
-constexpr IntRange kAngleMode{"angle_mode", 0, 2};
-constexpr IntRange kFilterWindow{"filter_window", 1, 100};
-constexpr IntRange kPitchOffset{"pitch_offset_cdeg", -18000, 18000};
-constexpr IntRange kRollOffset{"roll_offset_cdeg", -18000, 18000};
-constexpr IntRange kPitchLimit{"alarm_pitch_limit_cdeg", 0, 18000};
-constexpr IntRange kRollLimit{"alarm_roll_limit_cdeg", 0, 18000};
-constexpr IntRange kHysteresis{"alarm_hysteresis_cdeg", 0, 1000};
-constexpr IntRange kDebounce{"alarm_debounce_ms", 0, 60000};
-constexpr IntRange kAlarmEnable{"alarm_enable", 0, 3};
-constexpr IntRange kSlave{"modbus_slave", 1, 247};
+constexpr IntRange kNodeId{"node_id", 1, 255};  // 1..127 or 255 (unconfigured), checked below
+constexpr IntRange kBitTiming{"bit_timing_index", 0, 8};
+constexpr IntRange kSerial{"serial_number", 0, 4294967295LL};
 constexpr IntRange kBaud{"modbus_baud", 1200, 115200};
 
-const std::set<std::string_view> kKeys{"calibration",
-                                       "user_calibration",
-                                       "node_id",
-                                       "tilt_period_ms",
-                                       "accel_period_ms",
-                                       "heartbeat_ms",
-                                       "angle_mode",
-                                       "filter_window",
-                                       "pitch_offset_cdeg",
-                                       "roll_offset_cdeg",
-                                       "alarm_pitch_limit_cdeg",
-                                       "alarm_roll_limit_cdeg",
-                                       "alarm_hysteresis_cdeg",
-                                       "alarm_debounce_ms",
-                                       "alarm_enable",
-                                       "modbus_slave",
-                                       "modbus_baud",
-                                       "modbus_parity"};
+// The keys a v1 store file has; the newer ones take their default when reading v1.
+const std::set<std::string_view> kV1Keys{
+    "calibration",       "user_calibration",       "node_id",
+    "tilt_period_ms",    "accel_period_ms",        "heartbeat_ms",
+    "angle_mode",        "filter_window",          "pitch_offset_cdeg",
+    "roll_offset_cdeg",  "alarm_pitch_limit_cdeg", "alarm_roll_limit_cdeg",
+    "alarm_hysteresis_cdeg", "alarm_debounce_ms",  "alarm_enable",
+    "modbus_slave",      "modbus_baud",            "modbus_parity"};
+constexpr std::array<const char*, 4> kTpdoEnabledKeys{"tilt_enabled", "accel_enabled",
+                                                      "raw_enabled", "alarm_enabled"};
+
+// Every key of the current format.
+std::set<std::string_view> all_keys() {
+  std::set<std::string_view> keys{"calibration",   "user_calibration", "node_id",
+                                  "bit_timing_index", "serial_number", "emcy_enabled",
+                                  "modbus_baud",   "modbus_parity"};
+  for (const char* k : kTpdoEnabledKeys) keys.insert(k);
+  for (const OdBinding& b : od_bindings())
+    if (b.field && !b.store_key.empty()) keys.insert(b.store_key);
+  return keys;
+}
 
 [[noreturn]] void structural(const std::string& what) {
   throw ConfigJsonError(what, false);
@@ -125,27 +121,39 @@ void to_json(json& j, const DeviceConfig& c) {
   j = json{{"calibration", calib},
            {"user_calibration", c.user_calibration},
            {"node_id", c.node_id},
-           {"tilt_period_ms", c.tilt_period_ms},
-           {"accel_period_ms", c.accel_period_ms},
-           {"heartbeat_ms", c.heartbeat_ms},
-           {"angle_mode", c.angle_mode},
-           {"filter_window", c.filter_window},
-           {"pitch_offset_cdeg", c.pitch_offset_cdeg},
-           {"roll_offset_cdeg", c.roll_offset_cdeg},
-           {"alarm_pitch_limit_cdeg", c.alarm_pitch_limit_cdeg},
-           {"alarm_roll_limit_cdeg", c.alarm_roll_limit_cdeg},
-           {"alarm_hysteresis_cdeg", c.alarm_hysteresis_cdeg},
-           {"alarm_debounce_ms", c.alarm_debounce_ms},
-           {"alarm_enable", c.alarm_enable},
-           {"modbus_slave", c.modbus_slave},
+           {"bit_timing_index", c.bit_timing_index},
+           {"serial_number", c.serial_number},
+           {"emcy_enabled", c.emcy_enabled},
            {"modbus_baud", c.modbus_baud},
            {"modbus_parity", std::string(1, static_cast<char>(c.modbus_parity))}};
+  for (std::size_t i = 0; i < c.tpdo.size(); ++i) j[kTpdoEnabledKeys[i]] = c.tpdo[i].enabled;
+  for (const OdBinding& b : od_bindings()) {
+    if (!b.field || b.store_key.empty()) continue;
+    j[std::string(b.store_key)] = std::llround(b.field->get(c));
+  }
 }
 
-void from_json(const json& j, DeviceConfig& out) {
+namespace {
+
+// Whether `key` must be present in a file of `version`.
+bool required(std::string_view key, int version) {
+  return version >= 2 || kV1Keys.contains(key);
+}
+
+bool get_bool(const json& j, const char* name, int version, bool fallback) {
+  if (!j.contains(name) && !required(name, version)) return fallback;
+  const json& v = field(j, name);
+  if (!v.is_boolean()) structural(std::string(name) + " is not true/false");
+  return v.get<bool>();
+}
+
+}  // namespace
+
+DeviceConfig config_from_json(const json& j, int version) {
   if (!j.is_object()) structural("configuration is not a JSON object");
+  const auto keys = all_keys();
   for (const auto& [key, value] : j.items()) {
-    if (!kKeys.contains(key)) structural("unknown field " + key);
+    if (!keys.contains(key)) structural("unknown field " + key);
   }
   DeviceConfig c;
 
@@ -159,24 +167,29 @@ void from_json(const json& j, DeviceConfig& out) {
     if (const auto e = calib_range_error(i, v); !e.empty()) out_of_range(e);
     c.calibration[i] = static_cast<float>(v);
   }
-  const json& user = field(j, "user_calibration");
-  if (!user.is_boolean()) structural("user_calibration is not true/false");
-  c.user_calibration = user.get<bool>();
+  c.user_calibration = get_bool(j, "user_calibration", version, false);
 
   c.node_id = get_int<std::uint8_t>(j, kNodeId);
-  c.tilt_period_ms = get_int<std::uint16_t>(j, kTiltPeriod);
-  c.accel_period_ms = get_int<std::uint16_t>(j, kAccelPeriod);
-  c.heartbeat_ms = get_int<std::uint16_t>(j, kHeartbeat);
-  c.angle_mode = get_int<std::uint8_t>(j, kAngleMode);
-  c.filter_window = get_int<std::uint16_t>(j, kFilterWindow);
-  c.pitch_offset_cdeg = get_int<std::int16_t>(j, kPitchOffset);
-  c.roll_offset_cdeg = get_int<std::int16_t>(j, kRollOffset);
-  c.alarm_pitch_limit_cdeg = get_int<std::uint16_t>(j, kPitchLimit);
-  c.alarm_roll_limit_cdeg = get_int<std::uint16_t>(j, kRollLimit);
-  c.alarm_hysteresis_cdeg = get_int<std::uint16_t>(j, kHysteresis);
-  c.alarm_debounce_ms = get_int<std::uint16_t>(j, kDebounce);
-  c.alarm_enable = get_int<std::uint8_t>(j, kAlarmEnable);
-  c.modbus_slave = get_int<std::uint8_t>(j, kSlave);
+  if (c.node_id > 127 && c.node_id != kNodeUnconfigured)
+    out_of_range("node_id " + std::to_string(c.node_id) + " outside 1..127 (or 255)");
+  if (required(kBitTiming.name, version)) c.bit_timing_index = get_int<std::uint8_t>(j, kBitTiming);
+  if (required(kSerial.name, version)) c.serial_number = get_int<std::uint32_t>(j, kSerial);
+  c.emcy_enabled = get_bool(j, "emcy_enabled", version, true);
+  for (std::size_t i = 0; i < c.tpdo.size(); ++i)
+    c.tpdo[i].enabled = get_bool(j, kTpdoEnabledKeys[i], version, true);
+
+  // The OD-bound fields: the OD entry's range, the field's type.
+  for (const OdBinding& b : od_bindings()) {
+    if (!b.field || b.store_key.empty()) continue;
+    const std::string key(b.store_key);
+    if (!j.contains(key) && !required(key, version)) continue;
+    const auto entry = protocol::find_entry(b.index, b.sub);
+    if (!entry) structural("internal: no OD entry for " + key);
+    const IntRange r{key.c_str(), static_cast<long long>((*entry)->min),
+                     static_cast<long long>((*entry)->max)};
+    b.field->set(c, static_cast<double>(get_int<long long>(j, r)));
+  }
+
   c.modbus_baud = get_int<std::uint32_t>(j, kBaud);
   if (std::find(kBauds.begin(), kBauds.end(), c.modbus_baud) == kBauds.end()) {
     out_of_range("modbus_baud " + std::to_string(c.modbus_baud) + " is not a standard rate");
@@ -193,7 +206,11 @@ void from_json(const json& j, DeviceConfig& out) {
   } else {
     out_of_range("modbus_parity \"" + p + "\" is not N, E or O");
   }
-  out = c;
+  return c;
+}
+
+void from_json(const json& j, DeviceConfig& out) {
+  out = config_from_json(j, 2);
 }
 
 std::string config_range_error(const DeviceConfig& c) {

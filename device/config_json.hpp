@@ -25,7 +25,10 @@ class ConfigJsonError : public std::runtime_error {
 
 // Every field, by its C++ name; calibration as an array of 12 numbers, parity as "N"/"E"/"O".
 void to_json(nlohmann::json& j, const DeviceConfig& config);
-// Requires every field and no unknown key; throws ConfigJsonError.
+// The configuration in a store file of format `version` (1 or 2): every field of that version
+// and no unknown key; fields newer than the version take their defaults. Throws ConfigJsonError.
+DeviceConfig config_from_json(const nlohmann::json& j, int version);
+// config_from_json of the current format.
 void from_json(const nlohmann::json& j, DeviceConfig& config);
 
 // The first field of `config` outside its stored range ("node_id 0 outside 1..127"), or "".

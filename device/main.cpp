@@ -5,12 +5,14 @@
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <openssl/rand.h>
 
 #include "bus/socketcan.hpp"
 #include "calib/model.hpp"
 #include "device/device.hpp"
 #include "device/modbus_server.hpp"
 #include "device/param_store.hpp"
+#include "device/sim_source.hpp"
 #include "device/sources.hpp"
 #include "sim/sensor.hpp"
 
@@ -45,17 +47,20 @@ int main(int argc, char** argv) {
   CLI::App app{
       "inclino-device: the inclino sensor loop. Reads a 3-axis accelerometer, applies the stored\n"
       "AN4508 calibration, computes pitch and roll, raises tilt alarms, and publishes them on CAN\n"
-      "(CANopen-style frames with CRC and alive counter, SDO server) and as Modbus RTU registers.\n"
+      "(a CiA 301/410 CANopen node: NMT, TPDOs with CRC and alive counter, SYNC, SDO, EMCY, LSS)\n"
+      "and as Modbus RTU registers.\n"
       "Examples:\n"
       "  inclino-device --can vcan0 --node 1 --sensor sim --sim-seed 7 --store /var/lib/inclino.store \\\n"
       "                 --secret-file /etc/inclino/secret.hex\n"
       "  inclino-device --can none --sensor iio:/sys/bus/iio/devices/iio:device0 --store s.store \\\n"
       "                 --modbus-rtu /dev/ttyUSB0 --modbus-baud 19200 --modbus-parity E\n"
+      "  inclino-device --can can0 --node unconfigured --serial 1001 --sensor sim --store s.store\n"
       "  inclino-device --check-store /var/lib/inclino.store\n"
       "  inclino-device --print-sim-truth --sim-seed 7\n"
       "Exit status: 0 clean stop, 1 runtime failure, 2 bad command line or unusable input."};
   std::string can_iface = "none";
-  int node = 0;
+  std::string node_arg;
+  std::uint32_t serial = 0;
   std::string sensor = "sim";
   std::uint64_t sim_seed = 1;
   double sim_pitch = 0, sim_roll = 0;
@@ -67,13 +72,19 @@ int main(int argc, char** argv) {
   bool print_truth = false;
   double odr_hz = 100;
   app.add_option("--can", can_iface, "CAN interface (vcan0, can0) or 'none'");
-  app.add_option("--node", node, "CANopen node ID 1..127 (default: stored, factory 1)")
-      ->check(CLI::Range(1, 127));
+  app.add_option("--node", node_arg,
+                 "CANopen node ID 1..127, or 'unconfigured' (LSS only, until a master assigns "
+                 "one); default: stored, factory 1");
+  app.add_option("--serial", serial,
+                 "serial number (0x1018:4, LSS, J1939 identity); default: stored, else derived "
+                 "from --sim-seed for the simulator, else drawn at random and stored with the "
+                 "next store")
+      ->check(CLI::Range(1u, 0xFFFFFFFFu));
   app.add_option("--sensor", sensor, "sim | iio:DIR | replay:FILE");
   app.add_option("--sim-seed", sim_seed, "draws the simulated device's errors");
   app.add_option("--sim-pitch", sim_pitch, "initial rig pitch, deg");
   app.add_option("--sim-roll", sim_roll, "initial rig roll, deg");
-  app.add_option("--odr", odr_hz, "sample rate for replay sources, Hz")->check(CLI::Range(1.0, 1000.0));
+  app.add_option("--odr", odr_hz, "sample rate (ODR) of the simulator and of replay sources, Hz")->check(CLI::Range(1.0, 1000.0));
   app.add_option("--store", store_path, "parameter store file");
   app.add_option("--secret-file", secret_file, "security secret: 16..64 bytes as hex on one line");
   app.add_option("--modbus-rtu", modbus_dev, "serial device for the Modbus RTU slave");
@@ -109,11 +120,38 @@ int main(int argc, char** argv) {
   setup.config = loaded.config;
   setup.store_fault = loaded.store_fault;
   setup.store_path = store_path;
-  if (node != 0) setup.config.node_id = static_cast<std::uint8_t>(node);
+  if (!node_arg.empty()) {
+    int node = 0;
+    if (node_arg == "unconfigured") {
+      node = device::kNodeUnconfigured;
+    } else {
+      try {
+        std::size_t used = 0;
+        node = std::stoi(node_arg, &used, 0);
+        if (used != node_arg.size() || node < 1 || node > 127) throw std::out_of_range("node");
+      } catch (const std::exception&) {
+        log_line("--node: " + node_arg + " is not 1..127 or 'unconfigured'");
+        return 2;
+      }
+    }
+    setup.config.node_id = static_cast<std::uint8_t>(node);
+  }
   if (modbus_baud != 0) setup.config.modbus_baud = modbus_baud;
   if (!modbus_parity.empty()) setup.config.modbus_parity = static_cast<device::Parity>(modbus_parity[0]);
   if (modbus_slave != 0) setup.config.modbus_slave = static_cast<std::uint8_t>(modbus_slave);
-  setup.serial_number = static_cast<std::uint32_t>(sim_seed);
+  // The unit's serial: the command line, the store, the simulator's seed, or a random draw.
+  if (serial != 0) {
+    setup.config.serial_number = serial;
+  } else if (setup.config.serial_number == 0) {
+    if (sensor == "sim") {
+      setup.config.serial_number = device::sim_serial(sim_seed);
+    } else {
+      std::uint32_t drawn = 0;
+      while (drawn == 0 && RAND_bytes(reinterpret_cast<unsigned char*>(&drawn), sizeof drawn) == 1) {
+      }
+      setup.config.serial_number = drawn;
+    }
+  }
   setup.log = log_line;
   if (!secret_file.empty()) {
     try {
@@ -126,16 +164,13 @@ int main(int argc, char** argv) {
 
   try {
     if (sensor == "sim") {
-      setup.sim = sim::SimSensor::from_seed(sim_seed);
-      setup.rig_pitch_deg = sim_pitch;
-      setup.rig_roll_deg = sim_roll;
+      device::use_sim_source(setup, sim::SimSensor::from_seed(sim_seed), odr_hz);
       if (!setup.sim->set_rig(sim_pitch, sim_roll)) {
         log_line("--sim-pitch/--sim-roll: not a possible orientation (sin^2 p + sin^2 r > 1)");
         return 2;
       }
     } else {
       setup.source = device::open_source(sensor, odr_hz);
-      setup.odr_hz = setup.source->odr_hz();
       // Factory calibration: this part's nominal sensitivity on the diagonal.
       const auto g = static_cast<float>(setup.source->sensitivity_g_per_lsb());
       setup.factory.calibration = {0, g, 0, 0, 0, 0, g, 0, 0, 0, 0, g};
@@ -169,7 +204,10 @@ int main(int argc, char** argv) {
       return 1;
     }
   }
-  log_line("running: node " + std::to_string(dev.node()) + " on " + can_iface +
+  const std::string node_text =
+      dev.node() == device::kNodeUnconfigured ? "unconfigured (LSS)" : std::to_string(dev.node());
+  log_line("running: node " + node_text + ", serial " + std::to_string(dev.config().serial_number) +
+           " on " + can_iface +
            (modbus_dev.empty() ? "" : ", Modbus RTU on " + modbus_dev));
   dev.run(g_stop);
   if (modbus) modbus->stop();

@@ -27,16 +27,6 @@ std::uint32_t baud_of_code(std::uint16_t code) {
 
 namespace {
 
-std::uint16_t code_of_baud(std::uint32_t baud) {
-  for (std::uint16_t c = 0; c < 5; ++c)
-    if (baud_of_code(c) == baud) return c;
-  return 1;
-}
-
-std::uint16_t code_of_parity(Parity p) {
-  return p == Parity::kNone ? 0 : p == Parity::kEven ? 1 : 2;
-}
-
 // Words spanned by the table's registers of `kind` (addresses 0 .. last + its width).
 int register_span(P::RegisterKind kind) {
   int end = 0;
@@ -46,11 +36,6 @@ int register_span(P::RegisterKind kind) {
 }
 const int kInputWords = register_span(P::RegisterKind::kInput);
 const int kHoldingWords = register_span(P::RegisterKind::kHolding);
-
-std::int16_t scaled(double value, double scale) {
-  const double v = std::round(value / scale);
-  return static_cast<std::int16_t>(std::clamp(v, -32767.0, 32767.0));
-}
 
 }  // namespace
 
@@ -64,10 +49,17 @@ ModbusServer::ModbusServer(Device& device, const std::string& serial_dev)
   if (ctx_ == nullptr)
     throw std::runtime_error("Modbus RTU on " + serial_dev + ": " + modbus_strerror(errno));
   modbus_set_slave(ctx_, cfg.modbus_slave);
+  map_ = modbus_mapping_new_start_address(0, 0, 0, 0, 0, kHoldingWords, 0, kInputWords);
+  if (map_ == nullptr) {
+    modbus_free(ctx_);
+    throw std::runtime_error("Modbus RTU: cannot allocate the register mapping");
+  }
   if (modbus_connect(ctx_) != 0) {
     const std::string why = modbus_strerror(errno);
     modbus_free(ctx_);
     ctx_ = nullptr;
+    modbus_mapping_free(map_);
+    map_ = nullptr;
     throw std::runtime_error("Modbus RTU: cannot open " + serial_dev + ": " + why);
   }
 }
@@ -78,6 +70,7 @@ ModbusServer::~ModbusServer() {
     modbus_close(ctx_);
     modbus_free(ctx_);
   }
+  if (map_ != nullptr) modbus_mapping_free(map_);
 }
 
 void ModbusServer::start() {
@@ -118,6 +111,32 @@ void ModbusServer::loop() {
   }
 }
 
+P::Status ModbusServer::fill(P::RegisterKind kind, std::uint16_t address, std::uint16_t count,
+                             std::int64_t now_us) {
+  std::uint16_t* words =
+      kind == P::RegisterKind::kInput ? map_->tab_input_registers : map_->tab_registers;
+  for (const auto& r : P::modbus_registers()) {
+    if (r.kind != kind) continue;
+    if (r.address + P::word_count(r.type) <= address || r.address >= address + count) continue;
+    std::uint32_t value = 0;  // the command register reads 0
+    if (r.od_index != 0) {
+      const auto entry = P::find_entry(r.od_index, r.od_sub);
+      if (!entry) return P::Error::kGeneral;
+      const auto v = device_.read_entry(**entry, now_us, Channel::kModbus);
+      if (!v) return v.error();
+      value = *v;
+    }
+    if (P::word_count(r.type) == 2) {
+      const auto w = P::u32_to_words(value);  // uint32 and float32 bits alike, high word first
+      words[r.address] = w[0];
+      words[r.address + 1u] = w[1];
+    } else {
+      words[r.address] = static_cast<std::uint16_t>(value);  // int16 keeps its two's complement
+    }
+  }
+  return P::Ok{};
+}
+
 void ModbusServer::handle(const std::uint8_t* req, int length) {
   const int hl = modbus_get_header_length(ctx_);
   if (length < hl + 1) return;
@@ -136,70 +155,13 @@ void ModbusServer::handle(const std::uint8_t* req, int length) {
   const std::uint16_t count = u16(3);
 
   switch (function) {
-    case MODBUS_FC_READ_INPUT_REGISTERS: {
-      if (auto s = P::check_register_read(P::RegisterKind::kInput, address, count); !s)
-        return exception(s.error());
-      const Snapshot snap = device_.snapshot();
-      const auto& o = snap.out;
-      const bool fault = (snap.status & P::kStatusSensorFault) != 0;
-      std::vector<std::uint16_t> words(static_cast<std::size_t>(kInputWords), 0);
-      words[0] = static_cast<std::uint16_t>(scaled(fault ? 0 : o.pitch_deg, 0.01));
-      words[1] = static_cast<std::uint16_t>(scaled(fault ? 0 : o.roll_deg, 0.01));
-      words[2] = snap.status;
-      words[3] = o.alarm_bits;
-      words[4] = static_cast<std::uint16_t>(scaled(o.temperature_c, 0.01));
-      words[5] = o.sample_counter;
-      const auto pf = P::float_to_words(static_cast<float>(fault ? 0 : o.pitch_deg));
-      const auto rf = P::float_to_words(static_cast<float>(fault ? 0 : o.roll_deg));
-      words[6] = pf[0];
-      words[7] = pf[1];
-      words[8] = rf[0];
-      words[9] = rf[1];
-      words[10] = static_cast<std::uint16_t>(scaled(o.accel_g.x(), 0.0001));
-      words[11] = static_cast<std::uint16_t>(scaled(o.accel_g.y(), 0.0001));
-      words[12] = static_cast<std::uint16_t>(scaled(o.accel_g.z(), 0.0001));
-      modbus_mapping_t* map = modbus_mapping_new_start_address(0, 0, 0, 0, 0, 0, 0, kInputWords);
-      std::memcpy(map->tab_input_registers, words.data(), words.size() * sizeof(std::uint16_t));
-      modbus_reply(ctx_, req, length, map);
-      modbus_mapping_free(map);
-      return;
-    }
+    case MODBUS_FC_READ_INPUT_REGISTERS:
     case MODBUS_FC_READ_HOLDING_REGISTERS: {
-      if (auto s = P::check_register_read(P::RegisterKind::kHolding, address, count); !s)
-        return exception(s.error());
-      std::vector<std::uint16_t> words(static_cast<std::size_t>(kHoldingWords), 0);
-      const DeviceConfig cfg = device_.config();
-      for (const auto& r : P::modbus_registers()) {
-        if (r.kind != P::RegisterKind::kHolding) continue;
-        if (r.address + P::word_count(r.type) <= address || r.address >= address + count) continue;
-        std::uint32_t value = 0;
-        if (r.name == "slave_address") {
-          value = cfg.modbus_slave;
-        } else if (r.name == "baud_rate") {
-          value = code_of_baud(cfg.modbus_baud);
-        } else if (r.name == "parity") {
-          value = code_of_parity(cfg.modbus_parity);
-        } else if (r.name == "command") {
-          value = 0;
-        } else if (r.od_index != 0) {
-          const auto entry = P::find_entry(r.od_index, r.od_sub);
-          if (!entry) return exception(P::Error::kGeneral);
-          const auto v = device_.read_entry(**entry, now, Channel::kModbus);
-          if (!v) return exception(v.error());
-          value = *v;
-        }
-        if (P::word_count(r.type) == 2) {
-          const auto w = P::u32_to_words(value);
-          words[r.address] = w[0];
-          words[r.address + 1u] = w[1];
-        } else {
-          words[r.address] = static_cast<std::uint16_t>(value);
-        }
-      }
-      modbus_mapping_t* map = modbus_mapping_new_start_address(0, 0, 0, 0, 0, kHoldingWords, 0, 0);
-      std::memcpy(map->tab_registers, words.data(), words.size() * sizeof(std::uint16_t));
-      modbus_reply(ctx_, req, length, map);
-      modbus_mapping_free(map);
+      const auto kind = function == MODBUS_FC_READ_INPUT_REGISTERS ? P::RegisterKind::kInput
+                                                                   : P::RegisterKind::kHolding;
+      if (auto s = P::check_register_read(kind, address, count); !s) return exception(s.error());
+      if (auto s = fill(kind, address, count, now); !s) return exception(s.error());
+      modbus_reply(ctx_, req, length, map_);
       return;
     }
     case MODBUS_FC_WRITE_SINGLE_REGISTER:
@@ -220,48 +182,30 @@ void ModbusServer::handle(const std::uint8_t* req, int length) {
         return exception(s.error());
       // Every value passed: translate to object writes and apply them all or nothing.
       std::vector<std::pair<const P::OdEntry*, std::uint32_t>> writes;
-      DeviceConfig line = device_.config();
-      bool line_changed = false;
       for (std::size_t i = 0; i < values.size();) {
         const auto found =
             P::find_register(P::RegisterKind::kHolding, static_cast<std::uint16_t>(address + i));
         if (!found) return exception(found.error());
         const P::ModbusRegister& r = **found;
-        const std::uint32_t v =
+        std::uint32_t data =
             P::word_count(r.type) == 2 ? P::words_to_u32(values[i], values[i + 1]) : values[i];
         i += P::word_count(r.type);
-        const P::OdEntry* entry = nullptr;
-        std::uint32_t data = v;
-        if (r.name == "slave_address") {
-          line.modbus_slave = static_cast<std::uint8_t>(v);
-          line_changed = true;
-          continue;
-        } else if (r.name == "baud_rate") {
-          line.modbus_baud = baud_of_code(static_cast<std::uint16_t>(v));
-          line_changed = true;
-          continue;
-        } else if (r.name == "parity") {
-          line.modbus_parity = v == 0 ? Parity::kNone : v == 1 ? Parity::kEven : Parity::kOdd;
-          line_changed = true;
-          continue;
-        } else if (r.name == "command") {
-          const bool store = v == P::kModbusCommandStore;
-          entry = *P::find_entry(store ? 0x1010 : 0x1011, 1);
+        std::uint16_t index = r.od_index;
+        std::uint8_t sub = r.od_sub;
+        if (index == 0) {
+          // The command register: as 0x1010:1 "save" or 0x1011:1 "load".
+          const bool store = data == P::kModbusCommandStore;
+          index = store ? 0x1010 : 0x1011;
+          sub = 1;
           data = store ? P::kStoreSignature : P::kRestoreSignature;
-        } else if (r.od_index != 0) {
-          const auto e = P::find_entry(r.od_index, r.od_sub);
-          if (!e) return exception(P::Error::kGeneral);
-          entry = *e;
         }
-        if (entry != nullptr) writes.emplace_back(entry, data);
+        const auto e = P::find_entry(index, sub);
+        if (!e) return exception(P::Error::kGeneral);
+        writes.emplace_back(*e, data);
       }
-      if (auto s =
-              device_.write_entries(writes, now, line_changed ? &line : nullptr, Channel::kModbus);
-          !s)
+      if (auto s = device_.write_entries(writes, now, Channel::kModbus); !s)
         return exception(s.error());
-      modbus_mapping_t* map = modbus_mapping_new_start_address(0, 0, 0, 0, 0, kHoldingWords, 0, 0);
-      modbus_reply(ctx_, req, length, map);
-      modbus_mapping_free(map);
+      modbus_reply(ctx_, req, length, map_);
       return;
     }
     default:

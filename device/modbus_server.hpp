@@ -1,7 +1,9 @@
 // The Modbus RTU slave (libmodbus) of SPEC section 6 over the register table of
-// protocol/modbus_map.hpp. Runs in its own thread; reads take the device's latest snapshot,
-// writes are checked as a whole (exception 02 for an unknown address, 03 for a bad value) and
-// applied all or nothing through Device::write_entries.
+// protocol/modbus_map.hpp. Runs in its own thread. Every register mirrors an object dictionary
+// entry: a read fills the requested registers of the one libmodbus mapping from the entries'
+// values and lets modbus_reply answer; writes are checked as a whole against the entries'
+// ranges (exception 02 for an unknown address, 03 for a bad value) and applied all or nothing
+// through Device::write_entries.
 #pragma once
 
 #include <atomic>
@@ -10,8 +12,10 @@
 #include <thread>
 
 #include "device/device.hpp"
+#include "protocol/modbus_map.hpp"
 
 struct _modbus;
+struct _modbus_mapping_t;
 
 namespace inclino::device {
 
@@ -30,10 +34,14 @@ class ModbusServer {
  private:
   void loop();
   void handle(const std::uint8_t* request, int length);
+  // Fills the mapping's registers of `kind` in [address, address + count) from their entries.
+  protocol::Status fill(protocol::RegisterKind kind, std::uint16_t address, std::uint16_t count,
+                        std::int64_t now_us);
 
   Device& device_;
   std::string serial_dev_;
   _modbus* ctx_ = nullptr;
+  _modbus_mapping_t* map_ = nullptr;  // sized from the register table once
   std::atomic<bool> stop_{false};
   bool line_error_ = false;  // the line failed; reported once until a request arrives
   std::thread thread_;

@@ -106,7 +106,7 @@ FileCheck examine(FileCheck check, std::string_view bytes) {
     return fail(check, FileStatus::kTruncated, "truncated in the header line");
   }
 
-  // Tokens after the magic: v1 gen=G crc32=X len=L
+  // Tokens after the magic: vN gen=G crc32=X len=L
   std::vector<std::string_view> tokens;
   for (auto rest = head.substr(kMagic.size()); !rest.empty();) {
     const auto sp = rest.find(' ');
@@ -114,17 +114,21 @@ FileCheck examine(FileCheck check, std::string_view bytes) {
     rest = sp == std::string_view::npos ? std::string_view{} : rest.substr(sp + 1);
   }
   const std::string version_token = tokens.empty() ? "" : std::string(tokens[0]);
-  if (version_token != "v" + std::to_string(kStoreFormatVersion)) {
+  int version = 0;
+  for (int v = 1; v <= kStoreFormatVersion; ++v)
+    if (version_token == "v" + std::to_string(v)) version = v;
+  if (version == 0) {
     return fail(check, FileStatus::kBadVersion,
-                "unsupported version \"" + version_token.substr(0, 16) + "\" (this device reads v" +
-                    std::to_string(kStoreFormatVersion) + ")");
+                "unsupported version \"" + version_token.substr(0, 16) +
+                    "\" (this device reads v1 to v" + std::to_string(kStoreFormatVersion) + ")");
   }
   std::uint64_t gen = 0, crc = 0, len = 0;
   if (tokens.size() != 4 || !parse_field(tokens[1], "gen", 10, gen) ||
       !parse_field(tokens[2], "crc32", 16, crc) || !lower_hex8(tokens[2].substr(6)) ||
       !parse_field(tokens[3], "len", 10, len)) {
     return fail(check, FileStatus::kParseError,
-                "malformed header (expected \"inclino-store v1 gen=G crc32=XXXXXXXX len=L\")");
+                "malformed header (expected \"inclino-store v" + std::to_string(version) +
+                    " gen=G crc32=XXXXXXXX len=L\")");
   }
   check.generation = gen;
 
@@ -158,7 +162,7 @@ FileCheck examine(FileCheck check, std::string_view bytes) {
                     std::to_string(gen));
   }
   try {
-    check.config = j["config"].get<DeviceConfig>();
+    check.config = config_from_json(j["config"], version);
   } catch (const ConfigJsonError& e) {
     return fail(check, e.out_of_range() ? FileStatus::kOutOfRange : FileStatus::kParseError,
                 std::string("config: ") + e.what());

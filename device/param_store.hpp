@@ -1,9 +1,10 @@
 // The power-cut-safe parameter store (SPEC §4 0x1010, issue 5): DeviceConfig in a versioned,
 // CRC-checked file, the previous generation kept beside it.
 //
-// File format (v1), human-inspectable:
+// File format (v2; v1 files, which lack the CANopen communication settings, are read too),
+// human-inspectable:
 //
-//   inclino-store v1 gen=<G> crc32=<8 hex digits> len=<L>\n
+//   inclino-store v2 gen=<G> crc32=<8 hex digits> len=<L>\n
 //   <body: exactly L bytes of JSON, ending in \n>
 //
 //   G is the generation (decimal, 1 for the first store, +1 for each store). crc32 is zlib's
@@ -32,7 +33,7 @@
 
 namespace inclino::device {
 
-inline constexpr int kStoreFormatVersion = 1;
+inline constexpr int kStoreFormatVersion = 2;  // v1 files are read too (older fields only)
 
 // What was found in one store file.
 enum class FileStatus : std::uint8_t {
@@ -41,7 +42,7 @@ enum class FileStatus : std::uint8_t {
   kUnreadable,   // exists but cannot be read (permissions, I/O error, too large)
   kTruncated,    // empty, header line incomplete, or body shorter than len
   kBadMagic,     // does not start with "inclino-store "
-  kBadVersion,   // a version other than v1
+  kBadVersion,   // a version other than v1 or v2
   kCrcMismatch,  // body CRC-32 differs from the header's
   kParseError,   // malformed header, body not JSON, missing/unknown field, wrong type
   kOutOfRange,   // a field outside its range
@@ -64,7 +65,7 @@ struct FileCheck {
 // Validates the store file at `path` (no side effects).
 FileCheck check_store_file(const std::string& path);
 
-// The bytes of a v1 store file holding `config` as generation `generation`.
+// The bytes of a current-format store file holding `config` as generation `generation`.
 std::string encode_store_file(const DeviceConfig& config, std::uint64_t generation);
 
 // What the device starts with.

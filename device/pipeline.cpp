@@ -32,8 +32,15 @@ void Pipeline::configure(const DeviceConfig& config) {
   X_ = config_X(config);
   mode_ = config.angle_mode <= 2 ? static_cast<calib::AngleMode>(config.angle_mode)
                                  : calib::AngleMode::full;
-  pitch_offset_deg_ = config.pitch_offset_cdeg / 100.0;
-  roll_offset_deg_ = config.roll_offset_cdeg / 100.0;
+  // CiA 410 0x6011/0x6021: bit 0 inverts, bit 1 adds the offset and the differential offset.
+  pitch_sign_ = (config.pitch_operating & 1) ? -1.0 : 1.0;
+  roll_sign_ = (config.roll_operating & 1) ? -1.0 : 1.0;
+  pitch_offset_deg_ = (config.pitch_operating & 2)
+                          ? (config.pitch_offset_cdeg + config.pitch_diff_offset_cdeg) / 100.0
+                          : 0.0;
+  roll_offset_deg_ = (config.roll_operating & 2)
+                         ? (config.roll_offset_cdeg + config.roll_diff_offset_cdeg) / 100.0
+                         : 0.0;
   const std::size_t window = std::clamp<std::size_t>(config.filter_window, 1, 1000);
   if (window != window_.size()) {
     window_.assign(window, Eigen::Vector3d::Zero());
@@ -74,14 +81,14 @@ Outputs Pipeline::process(const RawSample& sample, std::int64_t now_us) {
   const calib::Tilt tilt = calib::compute_tilt(out.accel_g, mode_);
   out.valid = tilt.valid;
   out.inverted = tilt.inverted;
-  out.pitch_raw_deg = tilt.pitch_deg;
-  out.roll_raw_deg = tilt.roll_deg;
+  out.pitch_raw_deg = pitch_sign_ * tilt.pitch_deg;
+  out.roll_raw_deg = roll_sign_ * tilt.roll_deg;
   if (mode_ == calib::AngleMode::horizon) {
-    out.pitch_deg = std::clamp(tilt.pitch_deg + pitch_offset_deg_, -90.0, 90.0);
-    out.roll_deg = std::clamp(tilt.roll_deg + roll_offset_deg_, -90.0, 90.0);
+    out.pitch_deg = std::clamp(out.pitch_raw_deg + pitch_offset_deg_, -90.0, 90.0);
+    out.roll_deg = std::clamp(out.roll_raw_deg + roll_offset_deg_, -90.0, 90.0);
   } else {
-    out.pitch_deg = wrap180(tilt.pitch_deg + pitch_offset_deg_);
-    out.roll_deg = wrap180(tilt.roll_deg + roll_offset_deg_);
+    out.pitch_deg = wrap180(out.pitch_raw_deg + pitch_offset_deg_);
+    out.roll_deg = wrap180(out.roll_raw_deg + roll_offset_deg_);
   }
   out.temperature_c = sample.temperature_c.value_or(25.0);
 

@@ -3,7 +3,9 @@
 //   a_g   = [Ax Ay Az 1] * X                          (AN4508, calib/model.hpp)
 //   a_f   = mean of the last `filter_window` a_g      (moving average, 0x2002)
 //   (p,r) = calib::compute_tilt(a_f, mode)            (SPEC section 3)
-//   out   = wrap180(p + pitch_offset), wrap180(r + roll_offset)   (zero-set, 0x6012/0x6022)
+//   x     = p or -p when 0x6011 bit 0 inverts (r, 0x6021 alike)       (CiA 410)
+//   out   = wrap180(x + offset + differential offset) when 0x6011 bit 1 scales, else x
+//           (offset 0x6013 set by a preset 0x6012; differential offset 0x6014)
 //   alarm = TiltAlarm(out)                            (limits, hysteresis, debounce, 0x2400)
 //   motion = !still(a_g)                              (status bit 3)
 #pragma once
@@ -24,7 +26,7 @@ namespace inclino::device {
 
 struct Outputs {
   double pitch_deg = 0, roll_deg = 0;         // after zero-set
-  double pitch_raw_deg = 0, roll_raw_deg = 0; // before zero-set (what a preset refers to)
+  double pitch_raw_deg = 0, roll_raw_deg = 0;  // x: before the offsets (what a preset refers to)
   Eigen::Vector3d accel_g = Eigen::Vector3d::Zero();  // calibrated, filtered
   double temperature_c = 0;
   std::uint8_t alarm_bits = 0;
@@ -48,7 +50,8 @@ class Pipeline {
  private:
   calib::Matrix43 X_;
   calib::AngleMode mode_ = calib::AngleMode::full;
-  double pitch_offset_deg_ = 0, roll_offset_deg_ = 0;
+  double pitch_sign_ = 1, roll_sign_ = 1;
+  double pitch_offset_deg_ = 0, roll_offset_deg_ = 0;  // offset + differential, when scaling
   std::vector<Eigen::Vector3d> window_;
   std::size_t window_pos_ = 0, window_fill_ = 0;
   Eigen::Vector3d window_sum_ = Eigen::Vector3d::Zero();

@@ -3,3 +3,5 @@ file(GLOB INCLINO_PROTOCOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}
 add_library(inclino_protocol STATIC ${INCLINO_PROTOCOL_SOURCES})
 target_include_directories(inclino_protocol PUBLIC ${INCLINO_ROOT})
 target_link_libraries(inclino_protocol PUBLIC inclino_calib ZLIB::ZLIB)
+# 0x100A (software version) is the project's version.
+target_compile_definitions(inclino_protocol PRIVATE INCLINO_VERSION="${PROJECT_VERSION}")

@@ -206,6 +206,8 @@ std::pair<double, double> type_range(DataType type) {
       return {0, 4294967295.0};
     case DataType::kReal32:
       return {-3.4e38, 3.4e38};
+    case DataType::kVisibleString:
+      return {0, 0};
   }
   return {0, 0};
 }
@@ -266,6 +268,7 @@ void write_sdo(Writer& w, int node, bool request) {
     const bool writable = e.access == Access::kRw || e.access == Access::kWo;
     const bool readable = e.access != Access::kWo;
     if (request ? !writable : !readable) continue;
+    if (e.type == DataType::kVisibleString) continue;  // segmented: no fixed data signal
     const std::uint32_t mux = dbc_object_mux(e.index, e.sub);
     const std::string name = dbc_signal_name(e.name);
     int divisor = 1;

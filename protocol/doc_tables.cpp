@@ -70,10 +70,12 @@ std::string markdown_register_table() {
     std::string address = std::to_string(r.address);
     if (word_count(r.type) == 2) address += "–" + std::to_string(r.address + 1);
     std::string od = r.od_index ? hex(r.od_index, 4) + ":" + std::to_string(r.od_sub) : "";
+    const RegisterLimits lim = register_limits(r);
     out += std::string("| ") + (r.kind == RegisterKind::kInput ? "input" : "holding") + " | " +
            address + " | `" + std::string(r.name) + "` | " + type + " | " + num(r.scale) + " | " +
-           cell(r.unit) + " | " + to_string(r.access) + " | " + num(r.min) + " .. " + num(r.max) +
-           " | " + num(r.default_value) + " | " + (r.needs_unlock ? "yes" : "") + " | " + od +
+           cell(r.unit) + " | " + to_string(lim.access) + " | " + num(lim.min) + " .. " +
+           num(lim.max) + " | " + num(lim.default_value) + " | " + (lim.needs_unlock ? "yes" : "") +
+           " | " + od +
            " | " + cell(r.description) + " |\n";
   }
   return out;
@@ -83,7 +85,7 @@ std::string markdown_abort_table() {
   std::string out = "| abort code | meaning (CiA 301) | raised for |\n|---|---|---|\n";
   for (const AbortCodeInfo& a : sdo_abort_codes()) {
     std::string errors;
-    for (int i = 0; i <= static_cast<int>(Error::kGeneral); ++i) {
+    for (int i = 0; i <= static_cast<int>(kLastError); ++i) {
       const auto e = static_cast<Error>(i);
       if (e == Error::kAborted) continue;  // client-side: carries the server's code
       if (sdo_abort_code(e) != a.code) continue;

@@ -46,7 +46,9 @@ void write_var(std::string& out, const std::string& section, const OdEntry& e) {
   out += "ObjectType=0x7\n";
   out += "DataType=" + hex(static_cast<std::uint32_t>(e.type), 4) + "\n";
   out += "AccessType=" + std::string(to_string(e.access)) + "\n";
-  if (e.node_relative)
+  if (e.type == DataType::kVisibleString)
+    out += "DefaultValue=" + std::string(e.text) + "\n";
+  else if (e.node_relative)
     out += "DefaultValue=$NODEID+" + hex(static_cast<std::uint32_t>(e.default_value), 3) + "\n";
   else
     out += "DefaultValue=" + value_text(e, e.default_value) + "\n";
@@ -90,7 +92,7 @@ std::string eds_text(int node) {
   out += "FileVersion=1\n";
   out += "FileRevision=0\n";
   out += "EDSVersion=4.0\n";
-  out += "Description=inclino CAN inclinometer (CiA 410 style)\n";
+  out += "Description=inclino CAN inclinometer (CiA 301 node, CiA 410 profile objects)\n";
   out += "CreationTime=12:00AM\n";
   out += "CreationDate=01-01-2025\n";
   out += "CreatedBy=inclino-gateway\n";
@@ -118,8 +120,11 @@ std::string eds_text(int node) {
   out += "CompactPDO=0\n";
   out += "GroupMessaging=0\n";
   out += "NrOfRXPDO=0\n";
-  out += "NrOfTXPDO=2\n";
-  out += "LSS_Supported=0\n\n";
+  int tpdos = 0;
+  for (const OdObject& o : od_objects())
+    if (o.index >= 0x1800 && o.index <= 0x19FF) ++tpdos;
+  out += "NrOfTXPDO=" + std::to_string(tpdos) + "\n";
+  out += "LSS_Supported=1\n\n";
 
   out += "[DummyUsage]\n";
   for (int i = 1; i <= 7; ++i) out += "Dummy000" + std::to_string(i) + "=0\n";

@@ -11,65 +11,63 @@ using RK = RegisterKind;
 using RT = RegisterType;
 using AC = Access;
 
-// kind, address, name, type, scale, unit, access, min, max, default, needs_unlock,
-// od_index, od_sub, description.
+// kind, address, name, type, scale, unit, od_index, od_sub, own limits (registers without an OD
+// entry only: access, min, max, default, needs_unlock), description.
+constexpr RegisterLimits kFromOd{AC::kRo, 0, 0, 0, false};  // unused: the OD entry's limits apply
 constexpr std::array kRegisters = std::to_array<ModbusRegister>({
-    {RK::kInput, 0, "pitch", RT::kInt16, 0.01, "deg", AC::kRo, -18000, 18000, 0, false, 0x6010, 0,
+    {RK::kInput, 0, "pitch", RT::kInt16, 0.01, "deg", 0x6010, 0, kFromOd,
      "Pitch"},
-    {RK::kInput, 1, "roll", RT::kInt16, 0.01, "deg", AC::kRo, -18000, 18000, 0, false, 0x6020, 0,
+    {RK::kInput, 1, "roll", RT::kInt16, 0.01, "deg", 0x6020, 0, kFromOd,
      "Roll"},
-    {RK::kInput, 2, "status", RT::kUint16, 1, "", AC::kRo, 0, 127, 0, false, 0, 0,
+    {RK::kInput, 2, "status", RT::kUint16, 1, "", 0x2010, 0, kFromOd,
      "Status bits, as the Tilt frame byte 4"},
-    {RK::kInput, 3, "alarm_bits", RT::kUint16, 1, "", AC::kRo, 0, 3, 0, false, 0, 0,
+    {RK::kInput, 3, "alarm_bits", RT::kUint16, 1, "", 0x2013, 0, kFromOd,
      "Alarm bits: bit 0 pitch, bit 1 roll"},
-    {RK::kInput, 4, "temperature", RT::kInt16, 0.01, "degC", AC::kRo, -32767, 32767, 0, false, 0, 0,
+    {RK::kInput, 4, "temperature", RT::kInt16, 0.01, "degC", 0x2020, 4, kFromOd,
      "Sensor temperature"},
-    {RK::kInput, 5, "sample_counter", RT::kUint16, 1, "", AC::kRo, 0, 65535, 0, false, 0, 0,
+    {RK::kInput, 5, "sample_counter", RT::kUint16, 1, "", 0x2023, 0, kFromOd,
      "Sample counter, wraps"},
-    {RK::kInput, 6, "pitch_float", RT::kFloat32, 1, "deg", AC::kRo, -180, 180, 0, false, 0, 0,
+    {RK::kInput, 6, "pitch_float", RT::kFloat32, 1, "deg", 0x2022, 1, kFromOd,
      "Pitch, float32, high word first (ABCD)"},
-    {RK::kInput, 8, "roll_float", RT::kFloat32, 1, "deg", AC::kRo, -180, 180, 0, false, 0, 0,
+    {RK::kInput, 8, "roll_float", RT::kFloat32, 1, "deg", 0x2022, 2, kFromOd,
      "Roll, float32, high word first (ABCD)"},
-    {RK::kInput, 10, "ax1", RT::kInt16, 0.0001, "g", AC::kRo, -32767, 32767, 0, false, 0, 0,
+    {RK::kInput, 10, "ax1", RT::kInt16, 0.0001, "g", 0x2020, 1, kFromOd,
      "Calibrated Ax1"},
-    {RK::kInput, 11, "ay1", RT::kInt16, 0.0001, "g", AC::kRo, -32767, 32767, 0, false, 0, 0,
+    {RK::kInput, 11, "ay1", RT::kInt16, 0.0001, "g", 0x2020, 2, kFromOd,
      "Calibrated Ay1"},
-    {RK::kInput, 12, "az1", RT::kInt16, 0.0001, "g", AC::kRo, -32767, 32767, 0, false, 0, 0,
+    {RK::kInput, 12, "az1", RT::kInt16, 0.0001, "g", 0x2020, 3, kFromOd,
      "Calibrated Az1"},
-
-    {RK::kHolding, 0, "slave_address", RT::kUint16, 1, "", AC::kRw, 1, 247, 1, false, 0, 0,
+    {RK::kHolding, 0, "slave_address", RT::kUint16, 1, "", 0x2600, 1, kFromOd,
      "Modbus slave address; applied at the next start (store first)"},
-    {RK::kHolding, 1, "baud_rate", RT::kUint16, 1, "", AC::kRw, 0, 4, 1, false, 0, 0,
+    {RK::kHolding, 1, "baud_rate", RT::kUint16, 1, "", 0x2600, 2, kFromOd,
      "0 9600, 1 19200, 2 38400, 3 57600, 4 115200 baud; applied at the next start"},
-    {RK::kHolding, 2, "parity", RT::kUint16, 1, "", AC::kRw, 0, 2, 1, false, 0, 0,
+    {RK::kHolding, 2, "parity", RT::kUint16, 1, "", 0x2600, 3, kFromOd,
      "0 none (2 stop bits), 1 even, 2 odd (1 stop bit); applied at the next start"},
-    {RK::kHolding, 3, "angle_mode", RT::kUint16, 1, "", AC::kRw, 0, 2, 0, false, 0x2001, 0,
+    {RK::kHolding, 3, "angle_mode", RT::kUint16, 1, "", 0x2001, 0, kFromOd,
      "Angle mode: 0 full, 1 horizon, 2 euler"},
-    {RK::kHolding, 4, "filter_window", RT::kUint16, 1, "samples", AC::kRw, 1, 100, 10, false,
-     0x2002, 0, "Moving-average window (1 = off)"},
-    {RK::kHolding, 5, "alarm_pitch_limit", RT::kUint16, 0.01, "deg", AC::kRw, 1, 18000, 1000, true,
-     0x2400, 1, "Pitch alarm limit"},
-    {RK::kHolding, 6, "alarm_roll_limit", RT::kUint16, 0.01, "deg", AC::kRw, 1, 18000, 1000, true,
-     0x2400, 2, "Roll alarm limit"},
-    {RK::kHolding, 7, "alarm_hysteresis", RT::kUint16, 0.01, "deg", AC::kRw, 0, 1000, 100, true,
-     0x2400, 3, "Alarm hysteresis"},
-    {RK::kHolding, 8, "alarm_debounce", RT::kUint16, 1, "ms", AC::kRw, 0, 60000, 200, true, 0x2400,
-     4, "Alarm debounce time"},
-    {RK::kHolding, 9, "alarm_enable", RT::kUint16, 1, "", AC::kRw, 0, 3, 3, true, 0x2400, 5,
+    {RK::kHolding, 4, "filter_window", RT::kUint16, 1, "samples", 0x2002, 0, kFromOd,
+     "Moving-average window (1 = off)"},
+    {RK::kHolding, 5, "alarm_pitch_limit", RT::kUint16, 0.01, "deg", 0x2400, 1, kFromOd,
+     "Pitch alarm limit"},
+    {RK::kHolding, 6, "alarm_roll_limit", RT::kUint16, 0.01, "deg", 0x2400, 2, kFromOd,
+     "Roll alarm limit"},
+    {RK::kHolding, 7, "alarm_hysteresis", RT::kUint16, 0.01, "deg", 0x2400, 3, kFromOd,
+     "Alarm hysteresis"},
+    {RK::kHolding, 8, "alarm_debounce", RT::kUint16, 1, "ms", 0x2400, 4, kFromOd,
+     "Alarm debounce time"},
+    {RK::kHolding, 9, "alarm_enable", RT::kUint16, 1, "", 0x2400, 5, kFromOd,
      "Enabled alarms: bit 0 pitch, bit 1 roll"},
-    {RK::kHolding, 10, "pitch_preset", RT::kInt16, 0.01, "deg", AC::kRw, -18000, 18000, 0, true,
-     0x6012, 0, "Zero-set: writing P makes the present mounting read pitch P"},
-    {RK::kHolding, 11, "roll_preset", RT::kInt16, 0.01, "deg", AC::kRw, -18000, 18000, 0, true,
-     0x6022, 0, "Zero-set: writing R makes the present mounting read roll R"},
-    {RK::kHolding, 12, "command", RT::kUint16, 1, "", AC::kRw, 1, 2, 0, true, 0, 0,
-     "Write 1 to store all parameters (as 0x1010:1), 2 to restore defaults (as 0x1011:1); "
-     "reads 0"},
-    {RK::kHolding, 16, "security_seed", RT::kUint32, 1, "", AC::kRo, 0, 4294967295.0, 0, false,
-     0x2300, 1, "A fresh random seed; read both words in one request"},
-    {RK::kHolding, 18, "security_key", RT::kUint32, 1, "", AC::kWo, 0, 4294967295.0, 0, false,
-     0x2300, 2,
+    {RK::kHolding, 10, "pitch_preset", RT::kInt16, 0.01, "deg", 0x6012, 0, kFromOd,
+     "Zero-set: writing P makes the present mounting read pitch P"},
+    {RK::kHolding, 11, "roll_preset", RT::kInt16, 0.01, "deg", 0x6022, 0, kFromOd,
+     "Zero-set: writing R makes the present mounting read roll R"},
+    {RK::kHolding, 12, "command", RT::kUint16, 1, "", 0x0000, 0, {AC::kRw, 1, 2, 0, true},
+     "Write 1 to store all parameters (as 0x1010:1), 2 to restore defaults (as 0x1011:1); reads 0"},
+    {RK::kHolding, 16, "security_seed", RT::kUint32, 1, "", 0x2300, 1, kFromOd,
+     "A fresh random seed; read both words in one request"},
+    {RK::kHolding, 18, "security_key", RT::kUint32, 1, "", 0x2300, 2, kFromOd,
      "Key for the last seed (as 0x2300:2, the SDO value as uint32), both words in one write"},
-    {RK::kHolding, 20, "security_unlocked", RT::kUint16, 1, "", AC::kRw, 0, 0, 0, false, 0x2300, 3,
+    {RK::kHolding, 20, "security_unlocked", RT::kUint16, 1, "", 0x2300, 3, kFromOd,
      "Reads 1 while unlocked; write 0 to relock"},
 });
 
@@ -77,6 +75,15 @@ constexpr std::array kRegisters = std::to_array<ModbusRegister>({
 
 std::span<const ModbusRegister> modbus_registers() {
   return kRegisters;
+}
+
+RegisterLimits register_limits(const ModbusRegister& r) {
+  if (r.od_index == 0) return r.own;
+  const auto e = find_entry(r.od_index, r.od_sub);
+  if (!e) return r.own;  // a table error; tests/protocol/modbus_test.cpp finds it
+  const OdEntry& entry = **e;
+  const Access access = r.kind == RegisterKind::kInput ? Access::kRo : entry.access;
+  return {access, entry.min, entry.max, entry.default_value, entry.needs_unlock};
 }
 
 std::uint8_t word_count(RegisterType type) {
@@ -103,7 +110,7 @@ Status check_register_read(RegisterKind kind, std::uint16_t address, std::uint16
     if (a > 0xFFFF) return Error::kNoObject;
     auto found = find_register(kind, static_cast<std::uint16_t>(a));
     if (!found) return found.error();
-    if ((*found)->access == Access::kWo) return Error::kWriteOnly;
+    if (register_limits(**found).access == Access::kWo) return Error::kWriteOnly;
   }
   return Ok{};
 }
@@ -117,10 +124,11 @@ Status check_holding_write(std::uint16_t address, std::span<const std::uint16_t>
     auto found = find_register(RegisterKind::kHolding, at);
     if (!found) return found.error();
     const ModbusRegister& r = **found;
-    if (r.access == Access::kRo || r.access == Access::kConst) return Error::kReadOnly;
+    const RegisterLimits lim = register_limits(r);
+    if (lim.access == Access::kRo || lim.access == Access::kConst) return Error::kReadOnly;
     const std::uint8_t words = word_count(r.type);
     if (at != r.address || i + words > values.size()) return Error::kLengthMismatch;
-    if (r.needs_unlock && !unlocked) return Error::kLocked;
+    if (lim.needs_unlock && !unlocked) return Error::kLocked;
     double raw = 0;
     switch (r.type) {
       case RegisterType::kInt16:
@@ -136,7 +144,7 @@ Status check_holding_write(std::uint16_t address, std::span<const std::uint16_t>
         raw = words_to_float(values[i], values[i + 1]);
         break;
     }
-    if (raw != raw || raw < r.min || raw > r.max) return Error::kOutOfRange;
+    if (raw != raw || raw < lim.min || raw > lim.max) return Error::kOutOfRange;
     i += words;
   }
   return Ok{};

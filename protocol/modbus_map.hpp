@@ -25,6 +25,15 @@ enum class RegisterType : std::uint8_t {
   kFloat32,  // 2 words, IEEE 754, high word first (ABCD)
 };
 
+// Access, range, default and unlock of a register.
+struct RegisterLimits {
+  Access access;       // ro, wo, rw (input registers are ro)
+  double min;          // writable raw range (inclusive)
+  double max;
+  double default_value;  // raw
+  bool needs_unlock;     // writes need the security unlock (registers 16..20 or SDO 0x2300)
+};
+
 struct ModbusRegister {
   RegisterKind kind;
   std::uint16_t address;  // first word
@@ -32,15 +41,16 @@ struct ModbusRegister {
   RegisterType type;
   double scale;           // physical = raw * scale (1 for enumerations and floats)
   std::string_view unit;  // physical unit
-  Access access;          // ro, wo, rw (input registers are ro)
-  double min;             // writable raw range (inclusive)
-  double max;
-  double default_value;    // raw
-  bool needs_unlock;       // writes need the security unlock (registers 16..20 or SDO 0x2300)
-  std::uint16_t od_index;  // the object dictionary entry it mirrors (0 when none)
+  // The object dictionary entry the register mirrors: its value is the entry's wire value, and
+  // its access, range, default and unlock are the entry's (register_limits). 0: none.
+  std::uint16_t od_index;
   std::uint8_t od_sub;
+  RegisterLimits own;  // only for a register without an OD entry
   std::string_view description;
 };
+
+// The register's limits: its OD entry's, or its own when it mirrors none.
+RegisterLimits register_limits(const ModbusRegister& r);
 
 // Every register, inputs then holdings, each sorted by address.
 std::span<const ModbusRegister> modbus_registers();

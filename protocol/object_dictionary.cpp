@@ -43,6 +43,8 @@ std::uint8_t type_size(DataType type) {
     case DataType::kUnsigned32:
     case DataType::kReal32:
       return 4;
+    case DataType::kVisibleString:
+      return 0;
   }
   return 4;
 }
@@ -63,6 +65,8 @@ const char* to_string(DataType type) {
       return "UNSIGNED32";
     case DataType::kReal32:
       return "REAL32";
+    case DataType::kVisibleString:
+      return "VISIBLE_STRING";
   }
   return "?";
 }
@@ -97,6 +101,8 @@ double decode_value(DataType type, std::uint32_t data) {
       return data;
     case DataType::kReal32:
       return std::bit_cast<float>(data);
+    case DataType::kVisibleString:
+      return 0;
   }
   return 0;
 }
@@ -131,6 +137,8 @@ std::uint32_t encode_value(DataType type, double value) {
       return static_cast<std::uint32_t>(round_saturate(value, 0, UINT32_MAX));
     case DataType::kReal32:
       return std::bit_cast<std::uint32_t>(static_cast<float>(value));
+    case DataType::kVisibleString:
+      return 0;
   }
   return 0;
 }
@@ -145,6 +153,7 @@ Result<double> check_write(const OdEntry& entry, std::uint32_t data, std::uint8_
   if (entry.access == Access::kRo || entry.access == Access::kConst) return Error::kReadOnly;
   if (entry.needs_unlock && !unlocked) return Error::kLocked;
   const std::uint8_t expected = type_size(entry.type);
+  if (expected == 0) return Error::kReadOnly;  // strings are constants here
   if (size == 0) size = expected;
   if (size > 4) return Error::kLengthMismatch;
   if (size > expected) return Error::kLengthTooHigh;

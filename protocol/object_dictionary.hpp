@@ -20,6 +20,7 @@ enum class DataType : std::uint8_t {
   kUnsigned16 = 0x06,
   kUnsigned32 = 0x07,
   kReal32 = 0x08,
+  kVisibleString = 0x09,  // constant text (0x1008..0x100A); its bytes are OdEntry::text
 };
 
 // Access as in CiA 306: const and ro are read-only; wo is write-only.
@@ -41,6 +42,7 @@ struct OdEntry {
   bool node_relative;    // default_value is added to the node ID ($NODEID in the EDS)
   bool pdo_mapped;       // the value is also carried by a TPDO
   std::string_view description;
+  std::string_view text = {};  // VISIBLE_STRING entries: the value
 };
 
 // One object (an index): its name and whether it has subindexes (a RECORD) or not (a VAR).
@@ -68,7 +70,7 @@ const OdEntry* find_entry(std::string_view name);
 // The object at `index`, or nullptr.
 const OdObject* find_object(std::uint16_t index);
 
-// Size of a value of `type` on the wire, in bytes.
+// Size of a value of `type` on the wire, in bytes (0 for VISIBLE_STRING: variable).
 std::uint8_t type_size(DataType type);
 // CiA 301 type name ("UNSIGNED16").
 const char* to_string(DataType type);

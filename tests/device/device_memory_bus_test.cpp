@@ -30,7 +30,7 @@ class DeviceOnMemoryBus : public ::testing::Test {
     DeviceSetup setup;
     setup.store_path = store_.string();
     setup.secret = crypto::Secret(kSecret);
-    setup.sim = sim::SimSensor::from_seed(42);
+    use_sim_source(setup, sim::SimSensor::from_seed(42));
     dev_ = std::make_unique<Device>(std::move(setup), dev_end_.get());
     tester_->set_filters({{0x581, 0x7FF}});
     dev_->step(now_);
@@ -180,7 +180,7 @@ TEST(DeviceStore, AFailedStoreUndoesTheRestoreItCameWith) {
   DeviceSetup setup;
   setup.store_path = "/nonexistent-folder/inclino.store";
   setup.secret = crypto::Secret(kSecret);
-  setup.sim = sim::SimSensor::from_seed(1);
+  use_sim_source(setup, sim::SimSensor::from_seed(1));
   setup.config.alarm_pitch_limit_cdeg = 555;
   Device dev(std::move(setup), dev_end.get());
   auto exchange = [&](const P::CanFrame& f) {

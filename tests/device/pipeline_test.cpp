@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "device/od_binding.hpp"
 #include "protocol/object_dictionary.hpp"
 
 namespace inclino::device {
@@ -75,7 +76,8 @@ TEST(Pipeline, AlarmRaisesAndReportsTheChange) {
   EXPECT_EQ(out.alarm_bits, 1);
 }
 
-// The factory configuration is the object dictionary's defaults, entry by entry.
+// The factory configuration is the object dictionary's defaults, entry by entry: every field
+// the binding table ties to an entry, plus the calibration.
 TEST(DeviceConfig, DefaultsAreTheObjectDictionaryDefaults) {
   const DeviceConfig c;
   auto def = [](const char* name) {
@@ -83,16 +85,20 @@ TEST(DeviceConfig, DefaultsAreTheObjectDictionaryDefaults) {
     EXPECT_NE(e, nullptr) << name;
     return e ? e->default_value : -1;
   };
-  EXPECT_EQ(c.heartbeat_ms, def("heartbeat_period"));
-  EXPECT_EQ(c.tilt_period_ms, def("tilt_period"));
-  EXPECT_EQ(c.accel_period_ms, def("accel_period"));
-  EXPECT_EQ(c.angle_mode, def("angle_mode"));
-  EXPECT_EQ(c.filter_window, def("filter_window"));
-  EXPECT_EQ(c.alarm_pitch_limit_cdeg, def("alarm_pitch_limit"));
-  EXPECT_EQ(c.alarm_roll_limit_cdeg, def("alarm_roll_limit"));
-  EXPECT_EQ(c.alarm_hysteresis_cdeg, def("alarm_hysteresis"));
-  EXPECT_EQ(c.alarm_debounce_ms, def("alarm_debounce"));
-  EXPECT_EQ(c.alarm_enable, def("alarm_enable"));
+  int fields = 0;
+  for (const OdBinding& b : od_bindings()) {
+    if (!b.field) continue;
+    const auto e = protocol::find_entry(b.index, b.sub);
+    ASSERT_TRUE(e.ok()) << std::hex << b.index << ":" << int(b.sub);
+    EXPECT_EQ(b.field->get(c), (*e)->default_value) << (*e)->name;
+    ++fields;
+  }
+  EXPECT_GE(fields, 30);  // heartbeat, four TPDOs x 4, alarm x 5, CiA 410 x 6, ...
+  // A few written out by hand from protocol/od_table.cpp.
+  EXPECT_EQ(c.heartbeat_ms, 1000);
+  EXPECT_EQ(c.tpdo[0].event_timer_ms, 10);   // Tilt every 10 ms
+  EXPECT_EQ(c.tpdo[1].event_timer_ms, 100);  // Accel every 100 ms
+  EXPECT_EQ(c.nmt_startup, 0u);              // starts by itself
   const char* calib[] = {"calib_acc10", "calib_acc11", "calib_acc12", "calib_acc13",
                          "calib_acc20", "calib_acc21", "calib_acc22", "calib_acc23",
                          "calib_acc30", "calib_acc31", "calib_acc32", "calib_acc33"};

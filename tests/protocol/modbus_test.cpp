@@ -41,7 +41,7 @@ TEST(ProtoModbusMap, InputRegistersAreSpecSection6) {
     EXPECT_EQ((*r)->name, w.name);
     EXPECT_EQ((*r)->type, w.type);
     EXPECT_DOUBLE_EQ((*r)->scale, w.scale);
-    EXPECT_EQ((*r)->access, Access::kRo);
+    EXPECT_EQ(register_limits(**r).access, Access::kRo);
   }
   EXPECT_EQ((*find_register(RegisterKind::kInput, 7))->name, "pitch_float");  // second word
   EXPECT_EQ(find_register(RegisterKind::kInput, 13).error(), Error::kNoObject);
@@ -55,9 +55,9 @@ TEST(ProtoModbusMap, HoldingRegistersCarryTheConfiguration) {
     ASSERT_NE(r, nullptr) << name;
     EXPECT_EQ(r->kind, RegisterKind::kHolding) << name;
   }
-  EXPECT_EQ(find_register("slave_address")->default_value, 1);
-  EXPECT_EQ(find_register("baud_rate")->default_value, 1);  // 19200
-  EXPECT_EQ(find_register("parity")->default_value, 1);     // even: 8E1
+  EXPECT_EQ(register_limits(*find_register("slave_address")).default_value, 1);
+  EXPECT_EQ(register_limits(*find_register("baud_rate")).default_value, 1);  // 19200
+  EXPECT_EQ(register_limits(*find_register("parity")).default_value, 1);     // even: 8E1
 }
 
 TEST(ProtoModbusMap, NamesUniqueNoOverlapsAndOdMirrorsAgree) {
@@ -69,15 +69,29 @@ TEST(ProtoModbusMap, NamesUniqueNoOverlapsAndOdMirrorsAgree) {
       EXPECT_TRUE(words.insert({static_cast<int>(r.kind), r.address + w}).second) << r.name;
     EXPECT_FALSE(r.description.empty());
     if (r.od_index == 0) continue;
+    // A register mirrors an entry whose wire value fits its words.
     auto e = find_entry(r.od_index, r.od_sub);
     ASSERT_TRUE(e.ok()) << r.name;
-    if (r.kind == RegisterKind::kHolding) {
-      EXPECT_EQ((*e)->needs_unlock, r.needs_unlock) << r.name;
-      EXPECT_EQ((*e)->min, r.min) << r.name;
-      EXPECT_EQ((*e)->max, r.max) << r.name;
-      EXPECT_EQ((*e)->default_value, r.default_value) << r.name;
-    }
+    EXPECT_LE(type_size((*e)->type), 2 * word_count(r.type)) << r.name;
+    EXPECT_EQ((*e)->type == DataType::kReal32, r.type == RegisterType::kFloat32) << r.name;
   }
+}
+
+TEST(ProtoModbusMap, LimitsComeFromTheObjectDictionary) {
+  // Written out from protocol/od_table.cpp: 0x2400:1 is 1..18000, default 1000, protected.
+  const RegisterLimits pitch_limit = register_limits(*find_register("alarm_pitch_limit"));
+  EXPECT_EQ(pitch_limit.min, 1);
+  EXPECT_EQ(pitch_limit.max, 18000);
+  EXPECT_EQ(pitch_limit.default_value, 1000);
+  EXPECT_TRUE(pitch_limit.needs_unlock);
+  EXPECT_EQ(pitch_limit.access, Access::kRw);
+  // An input register is read-only whatever its entry.
+  EXPECT_EQ(register_limits(*find_register("pitch")).access, Access::kRo);
+  // The one register without an entry keeps its own: the command, 1..2, protected.
+  const RegisterLimits command = register_limits(*find_register("command"));
+  EXPECT_EQ(command.min, 1);
+  EXPECT_EQ(command.max, 2);
+  EXPECT_TRUE(command.needs_unlock);
 }
 
 TEST(ProtoModbusMap, ReadsChecked) {

@@ -17,15 +17,15 @@ inline DeviceConfig hammer_config(std::uint64_t g) {
   }
   c.user_calibration = g % 2 == 1;
   c.node_id = static_cast<std::uint8_t>(1 + g % 127);
-  c.tilt_period_ms = static_cast<std::uint16_t>(g % 10001);
-  c.accel_period_ms = static_cast<std::uint16_t>(g * 19 % 10001);
+  c.tpdo[0].event_timer_ms = static_cast<std::uint16_t>(g % 10001);
+  c.tpdo[1].event_timer_ms = static_cast<std::uint16_t>(g * 19 % 10001);
   c.heartbeat_ms = static_cast<std::uint16_t>(g * 3 % 65536);
   c.angle_mode = static_cast<std::uint8_t>(g % 3);
   c.filter_window = static_cast<std::uint16_t>(1 + g % 100);
   c.pitch_offset_cdeg = static_cast<std::int16_t>(static_cast<long long>(g * 17 % 36001) - 18000);
   c.roll_offset_cdeg = static_cast<std::int16_t>(static_cast<long long>(g * 29 % 36001) - 18000);
-  c.alarm_pitch_limit_cdeg = static_cast<std::uint16_t>(g * 5 % 18001);
-  c.alarm_roll_limit_cdeg = static_cast<std::uint16_t>(g * 11 % 18001);
+  c.alarm_pitch_limit_cdeg = static_cast<std::uint16_t>(1 + g * 5 % 18000);
+  c.alarm_roll_limit_cdeg = static_cast<std::uint16_t>(1 + g * 11 % 18000);
   c.alarm_hysteresis_cdeg = static_cast<std::uint16_t>(g % 1001);
   c.alarm_debounce_ms = static_cast<std::uint16_t>(g * 7 % 60001);
   c.alarm_enable = static_cast<std::uint8_t>(g % 4);

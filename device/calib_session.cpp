@@ -1,0 +1,81 @@
+#include "device/calib_session.hpp"
+
+#include "calib/model.hpp"
+#include "protocol/object_dictionary.hpp"
+
+namespace inclino::device {
+
+namespace P = protocol;
+
+const char* to_string(SessionState state) {
+  switch (state) {
+    case SessionState::kIdle: return "idle";
+    case SessionState::kStreaming: return "streaming";
+    case SessionState::kStaged: return "staged";
+    case SessionState::kCommitted: return "committed";
+  }
+  return "?";
+}
+
+void CalibSession::start(const DeviceConfig& config) {
+  if (state_ != SessionState::kIdle) return;
+  state_ = SessionState::kStreaming;
+  start_calibration_ = config.calibration;
+  start_user_calibration_ = config.user_calibration;
+  staged_mask_ = 0;
+  raw_counter_ = 0;
+}
+
+void CalibSession::stage(std::uint8_t sub, float value) {
+  if (sub < 1 || sub > 12) return;
+  staged_[sub - 1u] = value;
+  staged_mask_ = static_cast<std::uint16_t>(staged_mask_ | (1u << (sub - 1u)));
+  if (state_ == SessionState::kStreaming && staged_mask_ == 0x0FFF) state_ = SessionState::kStaged;
+}
+
+P::Status CalibSession::commit(std::uint32_t crc, const calib::ParameterLimits& limits,
+                               DeviceConfig& config, std::string& why) {
+  if (staged_mask_ != 0x0FFF) return P::Error::kDeviceState;  // not all twelve staged
+  if (crc != P::calib_crc32(staged_)) return P::Error::kCrcMismatch;
+  calib::Params12 p{};
+  std::copy(staged_.begin(), staged_.end(), p.begin());
+  const auto findings = calib::validate(calib::from_params(p), limits);
+  if (!findings.empty()) {
+    why.clear();
+    // The abort is the one calib/errors.hpp gives the findings: 0x08000020 when any finding
+    // says so (non-finite, ill-conditioned), else 0x06090030.
+    P::Error error = P::Error::kInvalidParams;
+    for (const auto& f : findings) {
+      if (!why.empty()) why += "; ";
+      why += calib::reason_text(f.reason);
+      why += ": " + f.detail;
+      if (calib::sdo_abort_code(f.reason) == P::sdo_abort_code(P::Error::kCannotStore))
+        error = P::Error::kCannotStore;
+    }
+    return error;
+  }
+  config.calibration = staged_;
+  config.user_calibration = true;
+  staged_mask_ = 0;
+  if (state_ != SessionState::kIdle) state_ = SessionState::kCommitted;
+  return P::Ok{};
+}
+
+bool CalibSession::end(DeviceConfig& config) {
+  if (state_ == SessionState::kIdle) return false;
+  state_ = SessionState::kIdle;
+  staged_mask_ = 0;
+  if (config.calibration == start_calibration_ &&
+      config.user_calibration == start_user_calibration_)
+    return false;
+  config.calibration = start_calibration_;
+  config.user_calibration = start_user_calibration_;
+  return true;
+}
+
+void CalibSession::stored(const DeviceConfig& config) {
+  start_calibration_ = config.calibration;
+  start_user_calibration_ = config.user_calibration;
+}
+
+}  // namespace inclino::device

@@ -32,7 +32,7 @@ struct IntRange {
   long long lo;
   long long hi;
 };
-constexpr IntRange kNodeId{"node_id", 1, 255};  // 1..127 or 255 (unconfigured), checked below
+constexpr IntRange kNodeId{"node_id", -1000000, 1000000};  // 1..127 or 255, checked below
 constexpr IntRange kBitTiming{"bit_timing_index", 0, 8};
 constexpr IntRange kSerial{"serial_number", 0, 4294967295LL};
 constexpr IntRange kBaud{"modbus_baud", 1200, 115200};
@@ -169,9 +169,10 @@ DeviceConfig config_from_json(const json& j, int version) {
   }
   c.user_calibration = get_bool(j, "user_calibration", version, false);
 
-  c.node_id = get_int<std::uint8_t>(j, kNodeId);
-  if (c.node_id > 127 && c.node_id != kNodeUnconfigured)
-    out_of_range("node_id " + std::to_string(c.node_id) + " outside 1..127 (or 255)");
+  const auto node = get_int<long long>(j, kNodeId);
+  if ((node < 1 || node > 127) && node != kNodeUnconfigured)
+    out_of_range("node_id " + std::to_string(node) + " outside 1..127 (or 255, unconfigured)");
+  c.node_id = static_cast<std::uint8_t>(node);
   if (required(kBitTiming.name, version)) c.bit_timing_index = get_int<std::uint8_t>(j, kBitTiming);
   if (required(kSerial.name, version)) c.serial_number = get_int<std::uint32_t>(j, kSerial);
   c.emcy_enabled = get_bool(j, "emcy_enabled", version, true);
@@ -189,6 +190,19 @@ DeviceConfig config_from_json(const json& j, int version) {
                      static_cast<long long>((*entry)->max)};
     b.field->set(c, static_cast<double>(get_int<long long>(j, r)));
   }
+
+  // The write rules of the entries whose range alone says too little (od_bindings.cpp).
+  static constexpr std::array<const char*, 4> kTypeKeys{
+      "tilt_transmission_type", "accel_transmission_type", "raw_transmission_type",
+      "alarm_transmission_type"};
+  for (std::size_t i = 0; i < c.tpdo.size(); ++i) {
+    const auto t = c.tpdo[i].transmission_type;
+    if (t > 240 && t < 254)
+      out_of_range(std::string(kTypeKeys[i]) + " " + std::to_string(t) +
+                   " is reserved or unsupported (241..253)");
+  }
+  if (c.nmt_startup != 0 && c.nmt_startup != 4)
+    out_of_range("nmt_startup " + std::to_string(c.nmt_startup) + " is not 0 or 4");
 
   c.modbus_baud = get_int<std::uint32_t>(j, kBaud);
   if (std::find(kBauds.begin(), kBauds.end(), c.modbus_baud) == kBauds.end()) {

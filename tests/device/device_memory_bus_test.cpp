@@ -183,6 +183,7 @@ TEST(DeviceStore, AFailedStoreUndoesTheRestoreItCameWith) {
   use_sim_source(setup, sim::SimSensor::from_seed(1));
   setup.config.alarm_pitch_limit_cdeg = 555;
   Device dev(std::move(setup), dev_end.get());
+  dev.step(1000);  // boot: the node serves SDO once pre-operational or operational
   auto exchange = [&](const P::CanFrame& f) {
     dev.on_frame(f, 1000);
     bus::RxFrame rx;

@@ -61,6 +61,13 @@ TEST(ProtoOdTable, RecordsDeclareTheirHighestSubindex) {
     }
     const OdEntry& sub0 = entry(o.index, 0);
     EXPECT_EQ(sub0.type, DataType::kUnsigned8);
+    if (o.index == 0x1003) {
+      // CiA 301: the pre-defined error field's sub 0 is the number of errors held (0..8),
+      // written 0 to clear; its subindexes go up to 8.
+      EXPECT_EQ(sub0.access, Access::kRw);
+      EXPECT_EQ(highest, 8);
+      continue;
+    }
     EXPECT_EQ(sub0.access, Access::kConst);
     EXPECT_EQ(sub0.default_value, highest) << std::hex << o.index;
   }
@@ -142,7 +149,7 @@ TEST(ProtoOdAccess, CheckWrite) {
   EXPECT_EQ(check_write(entry(0x1000, 0), 0, 4, true).error(), Error::kReadOnly);
 
   const OdEntry& period = entry(0x1800, 5);
-  EXPECT_EQ(check_write(period, 9, 2, false).error(), Error::kTooLow);
+  EXPECT_EQ(*check_write(period, 0, 2, false), 0);  // event timer off
   EXPECT_EQ(*check_write(period, 10, 2, false), 10);
   EXPECT_EQ(*check_write(period, 10000, 2, false), 10000);
   EXPECT_EQ(check_write(period, 10001, 2, false).error(), Error::kTooHigh);

@@ -38,7 +38,6 @@ TEST(ConfigJson, IntegerFieldsAcceptTheirBoundsAndRefuseOnePast) {
     long long lo, hi;
   };
   const Range ranges[] = {
-      {"node_id", 1, 127},
       {"tilt_period_ms", 0, 10000},
       {"accel_period_ms", 0, 10000},
       {"heartbeat_ms", 0, 65535},
@@ -46,12 +45,20 @@ TEST(ConfigJson, IntegerFieldsAcceptTheirBoundsAndRefuseOnePast) {
       {"filter_window", 1, 100},
       {"pitch_offset_cdeg", -18000, 18000},
       {"roll_offset_cdeg", -18000, 18000},
-      {"alarm_pitch_limit_cdeg", 0, 18000},
-      {"alarm_roll_limit_cdeg", 0, 18000},
+      {"alarm_pitch_limit_cdeg", 1, 18000},
+      {"alarm_roll_limit_cdeg", 1, 18000},
       {"alarm_hysteresis_cdeg", 0, 1000},
       {"alarm_debounce_ms", 0, 60000},
       {"alarm_enable", 0, 3},
       {"modbus_slave", 1, 247},
+      // v2: the CANopen communication settings and the CiA 410 processing (od_table.cpp).
+      {"sync_cob_id", 1, 2047},
+      {"emcy_inhibit_100us", 0, 65535},
+      {"raw_period_ms", 0, 10000},
+      {"alarm_sync_start", 0, 240},
+      {"pitch_operating", 0, 3},
+      {"roll_diff_offset_cdeg", -18000, 18000},
+      {"bit_timing_index", 0, 8},
   };
   const json base = DeviceConfig{};
   for (const auto& r : ranges) {
@@ -82,8 +89,84 @@ TEST(ConfigJson, ValuesAreStoredAsTheyAreRead) {
   EXPECT_EQ(j["node_id"], c.node_id);
   EXPECT_EQ(j["modbus_baud"], c.modbus_baud);
   EXPECT_EQ(j["pitch_offset_cdeg"], c.pitch_offset_cdeg);
-  EXPECT_EQ(j.size(), 18u);
+  // 8 fields without a plain OD field (calibration, user_calibration, node_id, bit timing, serial,
+  // EMCY enable, Modbus baud and parity), 4 TPDO enable flags, 34 OD-bound fields.
+  EXPECT_EQ(j.size(), 46u);
   EXPECT_EQ(j.get<DeviceConfig>(), c);
+}
+
+// node_id: 1..127, or 255 for a unit that LSS has not configured.
+TEST(ConfigJson, NodeIdIsANodeOrUnconfigured) {
+  const json base = DeviceConfig{};
+  for (int v : {1, 127, 255}) {
+    json j = base;
+    j["node_id"] = v;
+    EXPECT_EQ(j.get<DeviceConfig>().node_id, v);
+  }
+  for (int v : {0, 128, 254, 256, -1}) {
+    json j = base;
+    j["node_id"] = v;
+    try {
+      (void)j.get<DeviceConfig>();
+      ADD_FAILURE() << v << " accepted";
+    } catch (const ConfigJsonError& e) {
+      EXPECT_TRUE(e.out_of_range());
+      EXPECT_EQ(std::string(e.what()),
+                "node_id " + std::to_string(v) + " outside 1..127 (or 255, unconfigured)");
+    }
+  }
+}
+
+// Values the OD's range allows but its write rules refuse are refused in a file too.
+TEST(ConfigJson, TransmissionTypesAndNmtStartupFollowTheirWriteRules) {
+  const json base = DeviceConfig{};
+  for (const auto& [key, value] : std::vector<std::pair<const char*, int>>{
+           {"tilt_transmission_type", 241}, {"accel_transmission_type", 252},
+           {"alarm_transmission_type", 253}, {"nmt_startup", 1}, {"nmt_startup", 3}}) {
+    json j = base;
+    j[key] = value;
+    EXPECT_THROW((void)j.get<DeviceConfig>(), ConfigJsonError) << key << " " << value;
+  }
+  json j = base;
+  j["tilt_transmission_type"] = 240;
+  j["nmt_startup"] = 4;
+  const auto c = j.get<DeviceConfig>();
+  EXPECT_EQ(c.tpdo[0].transmission_type, 240);
+  EXPECT_EQ(c.nmt_startup, 4u);
+}
+
+// A version 1 file (18 fields) reads; the newer fields take their defaults.
+TEST(ConfigJson, VersionOneFilesReadWithDefaultsForNewerFields) {
+  json v1 = {{"calibration", {0, 0.001, 0, 0, 0, 0, 0.001, 0, 0, 0, 0, 0.001}},
+             {"user_calibration", true},
+             {"node_id", 9},
+             {"tilt_period_ms", 20},
+             {"accel_period_ms", 200},
+             {"heartbeat_ms", 500},
+             {"angle_mode", 1},
+             {"filter_window", 5},
+             {"pitch_offset_cdeg", 12},
+             {"roll_offset_cdeg", -7},
+             {"alarm_pitch_limit_cdeg", 1500},
+             {"alarm_roll_limit_cdeg", 1600},
+             {"alarm_hysteresis_cdeg", 50},
+             {"alarm_debounce_ms", 100},
+             {"alarm_enable", 1},
+             {"modbus_slave", 3},
+             {"modbus_baud", 9600},
+             {"modbus_parity", "N"}};
+  const DeviceConfig c = config_from_json(v1, 1);
+  EXPECT_EQ(c.node_id, 9);
+  EXPECT_EQ(c.tpdo[0].event_timer_ms, 20);
+  EXPECT_EQ(c.tpdo[1].event_timer_ms, 200);
+  EXPECT_EQ(c.pitch_offset_cdeg, 12);
+  EXPECT_EQ(c.modbus_parity, Parity::kNone);
+  EXPECT_EQ(c.tpdo[0].transmission_type, 254);  // defaults
+  EXPECT_EQ(c.sync_cob_id, 0x80);
+  EXPECT_EQ(c.pitch_operating, 2);
+  EXPECT_TRUE(c.emcy_enabled);
+  // The same document is incomplete as version 2.
+  EXPECT_THROW(config_from_json(v1, 2), ConfigJsonError);
 }
 
 TEST(ConfigJson, RangeErrorNamesTheField) {

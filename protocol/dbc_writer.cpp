@@ -218,12 +218,15 @@ ValueTable abort_values() {
   return t;
 }
 
-ValueTable object_values(bool writable) {
+// The objects that may be written (or read); with `expedited`, only those an expedited transfer
+// carries (not the VISIBLE_STRINGs, which go segmented).
+ValueTable object_values(bool writable, bool expedited) {
   ValueTable t;
   for (const OdEntry& e : od_entries()) {
     const bool w = e.access == Access::kRw || e.access == Access::kWo;
     const bool r = e.access != Access::kWo;
     if (writable ? !w : !r) continue;
+    if (expedited && e.type == DataType::kVisibleString) continue;
     t.emplace_back(dbc_object_mux(e.index, e.sub),
                    hex(e.index, 4) + ":" + std::to_string(e.sub) + " " + std::string(e.name));
   }
@@ -314,8 +317,8 @@ void write_sdo(Writer& w, int node, bool request) {
                 {kSdoAbort, "Abort"}};
   }
   w.values(id, "Command", commands);
-  w.values(id, data_mux, object_values(request));
-  w.values(id, plain, object_values(!request));
+  w.values(id, data_mux, object_values(request, true));
+  w.values(id, plain, object_values(!request, false));
   w.values(id, "AbortObject", all_object_values());
   w.values(id, "AbortCode", abort_values());
 

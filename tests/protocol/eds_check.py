@@ -14,7 +14,8 @@ import subprocess
 import sys
 
 failures = []
-TYPES = {0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x08}
+TYPES = {0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x08, 0x09}
+VISIBLE_STRING = 0x09
 ACCESS = {"ro", "wo", "rw", "rwr", "rww", "const"}
 
 
@@ -72,8 +73,11 @@ def check(eds_text, node, od):
             if int(eds.get(sec, "SubNumber"), 0) != len(subs):
                 fail("%s SubNumber != %d" % (sec, len(subs)))
             numbers = [int(s[len(sec) + 3:], 16) for s in subs]
-            if value(eds.get(sec + "sub0", "DefaultValue"), node) != max(numbers):
-                fail("%s sub0 is not the highest subindex" % sec)
+            # CiA 301: 0x1003 sub 0 counts the errors held (0 at start); elsewhere sub 0 is the
+            # highest subindex.
+            want0 = 0 if index == 0x1003 else max(numbers)
+            if value(eds.get(sec + "sub0", "DefaultValue"), node) != want0:
+                fail("%s sub0 is %s, not %d" % (sec, eds.get(sec + "sub0", "DefaultValue"), want0))
             for s, n in zip(subs, numbers):
                 found[(index, n)] = s
         else:
@@ -86,6 +90,10 @@ def check(eds_text, node, od):
             fail("%s AccessType" % sec)
         if eds.get(sec, "PDOMapping", fallback="0") not in ("0", "1"):
             fail("%s PDOMapping" % sec)
+        if dt == VISIBLE_STRING:
+            if eds.has_option(sec, "LowLimit") or eds.get(sec, "AccessType") != "const":
+                fail("%s: a VISIBLE_STRING here is a constant without limits" % sec)
+            continue
         default = value(eds.get(sec, "DefaultValue"), node)
         if eds.has_option(sec, "LowLimit"):
             lo, hi = value(eds.get(sec, "LowLimit"), node), value(eds.get(sec, "HighLimit"), node)
@@ -103,6 +111,10 @@ def check(eds_text, node, od):
             fail("%s AccessType" % sec)
         if eds.get(sec, "ParameterName") != e["name"]:
             fail("%s ParameterName" % sec)
+        if e["type"] == VISIBLE_STRING:
+            if eds.get(sec, "DefaultValue") != e["text"]:
+                fail("%s DefaultValue %r != %r" % (sec, eds.get(sec, "DefaultValue"), e["text"]))
+            continue
         want = e["default"] + (node if e["node_relative"] else 0)
         got = value(eds.get(sec, "DefaultValue"), node)
         if abs(got - want) > 1e-6 * max(1, abs(want)):

@@ -162,6 +162,11 @@ void samples() {
   for (const OdEntry& e : od_entries()) {
     const SdoAddress a{e.index, e.sub};
     const std::uint8_t size = type_size(e.type);
+    if (e.type == DataType::kVisibleString) {
+      // Segmented: the DBC describes only the request and the abort.
+      emit("SdoRequest", sdo_upload_request(kNode, a));
+      continue;
+    }
     for (double v : {e.min, e.default_value, e.max}) {
       const std::uint32_t data = encode_value(e.type, v);
       if (e.access == Access::kRw || e.access == Access::kWo)
@@ -210,7 +215,8 @@ int main(int argc, char** argv) {
                         {"min", e.min},
                         {"max", e.max},
                         {"default", e.default_value},
-                        {"node_relative", e.node_relative}}
+                        {"node_relative", e.node_relative},
+                        {"text", e.text}}
                        .dump()
                 << "\n";
   } else if (cmd == "markdown" && argc > 2) {

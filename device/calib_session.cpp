@@ -9,10 +9,14 @@ namespace P = protocol;
 
 const char* to_string(SessionState state) {
   switch (state) {
-    case SessionState::kIdle: return "idle";
-    case SessionState::kStreaming: return "streaming";
-    case SessionState::kStaged: return "staged";
-    case SessionState::kCommitted: return "committed";
+    case SessionState::kIdle:
+      return "idle";
+    case SessionState::kStreaming:
+      return "streaming";
+    case SessionState::kStaged:
+      return "staged";
+    case SessionState::kCommitted:
+      return "committed";
   }
   return "?";
 }

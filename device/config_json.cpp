@@ -23,7 +23,7 @@ static_assert(sizeof(DeviceConfig) == 136, "DeviceConfig changed: update config_
 
 namespace {
 
-constexpr double kMaxOffsetG = 1.0;  // as the OD's 0x2100 entries: offsets in g
+constexpr double kMaxOffsetG = 1.0;       // as the OD's 0x2100 entries: offsets in g
 constexpr double kMaxGainGPerLsb = 0.01;  // gains in g/LSB
 constexpr std::array<std::uint32_t, 8> kBauds{1200, 2400, 4800, 9600, 19200, 38400, 57600, 115200};
 
@@ -38,21 +38,32 @@ constexpr IntRange kSerial{"serial_number", 0, 4294967295LL};
 constexpr IntRange kBaud{"modbus_baud", 1200, 115200};
 
 // The keys a v1 store file has; the newer ones take their default when reading v1.
-const std::set<std::string_view> kV1Keys{
-    "calibration",       "user_calibration",       "node_id",
-    "tilt_period_ms",    "accel_period_ms",        "heartbeat_ms",
-    "angle_mode",        "filter_window",          "pitch_offset_cdeg",
-    "roll_offset_cdeg",  "alarm_pitch_limit_cdeg", "alarm_roll_limit_cdeg",
-    "alarm_hysteresis_cdeg", "alarm_debounce_ms",  "alarm_enable",
-    "modbus_slave",      "modbus_baud",            "modbus_parity"};
+const std::set<std::string_view> kV1Keys{"calibration",
+                                         "user_calibration",
+                                         "node_id",
+                                         "tilt_period_ms",
+                                         "accel_period_ms",
+                                         "heartbeat_ms",
+                                         "angle_mode",
+                                         "filter_window",
+                                         "pitch_offset_cdeg",
+                                         "roll_offset_cdeg",
+                                         "alarm_pitch_limit_cdeg",
+                                         "alarm_roll_limit_cdeg",
+                                         "alarm_hysteresis_cdeg",
+                                         "alarm_debounce_ms",
+                                         "alarm_enable",
+                                         "modbus_slave",
+                                         "modbus_baud",
+                                         "modbus_parity"};
 constexpr std::array<const char*, 4> kTpdoEnabledKeys{"tilt_enabled", "accel_enabled",
                                                       "raw_enabled", "alarm_enabled"};
 
 // Every key of the current format.
 std::set<std::string_view> all_keys() {
-  std::set<std::string_view> keys{"calibration",   "user_calibration", "node_id",
-                                  "bit_timing_index", "serial_number", "emcy_enabled",
-                                  "modbus_baud",   "modbus_parity"};
+  std::set<std::string_view> keys{"calibration",      "user_calibration", "node_id",
+                                  "bit_timing_index", "serial_number",    "emcy_enabled",
+                                  "modbus_baud",      "modbus_parity"};
   for (const char* k : kTpdoEnabledKeys) keys.insert(k);
   for (const OdBinding& b : od_bindings())
     if (b.field && !b.store_key.empty()) keys.insert(b.store_key);

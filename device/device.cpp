@@ -16,8 +16,12 @@ using P::Error;
 
 namespace {
 
-bool auto_start(const DeviceConfig& c) { return (c.nmt_startup & 0x4u) == 0; }
-int service_node(std::uint8_t node_id) { return P::valid_node(node_id) ? node_id : 1; }
+bool auto_start(const DeviceConfig& c) {
+  return (c.nmt_startup & 0x4u) == 0;
+}
+int service_node(std::uint8_t node_id) {
+  return P::valid_node(node_id) ? node_id : 1;
+}
 
 }  // namespace
 
@@ -42,14 +46,15 @@ Device::Device(DeviceSetup setup, bus::CanIface* can)
   if (setup_.secret) {
     // SDO and Modbus each have their own seed and unlock: a SCADA poll of the seed registers
     // must not spoil the gateway's key, nor a Modbus unlock open the CAN side.
-    s.modbus_security.emplace(crypto::Secret(std::vector<std::uint8_t>(
-        setup_.secret->bytes().begin(), setup_.secret->bytes().end())));
+    s.modbus_security.emplace(crypto::Secret(
+        std::vector<std::uint8_t>(setup_.secret->bytes().begin(), setup_.secret->bytes().end())));
     s.security.emplace(std::move(*setup_.secret));
   }
-  const LssAddress address{static_cast<std::uint32_t>(P::find_entry(0x1018, 1).value()->default_value),
-                           static_cast<std::uint32_t>(P::find_entry(0x1018, 2).value()->default_value),
-                           static_cast<std::uint32_t>(P::find_entry(0x1018, 3).value()->default_value),
-                           s.config.serial_number};
+  const LssAddress address{
+      static_cast<std::uint32_t>(P::find_entry(0x1018, 1).value()->default_value),
+      static_cast<std::uint32_t>(P::find_entry(0x1018, 2).value()->default_value),
+      static_cast<std::uint32_t>(P::find_entry(0x1018, 3).value()->default_value),
+      s.config.serial_number};
   lss_.emplace(address, s.config.node_id, s.config.bit_timing_index);
   s.pipeline.configure(s.config);
   apply_config_locked(DeviceConfig{}, 0);  // every service takes the configuration
@@ -198,8 +203,10 @@ void Device::publish_locked(const RawSample& sample, bool ok, std::int64_t now_u
     a.pitch_deg = out.pitch_deg;  // the encoder rounds to 0.01 deg and saturates
     a.roll_deg = out.roll_deg;
     p.alarm_change = a;
-    s.last.alarm_pitch_cdeg = static_cast<std::int16_t>(std::lround(std::clamp(a.pitch_deg, -180.0, 180.0) * 100));
-    s.last.alarm_roll_cdeg = static_cast<std::int16_t>(std::lround(std::clamp(a.roll_deg, -180.0, 180.0) * 100));
+    s.last.alarm_pitch_cdeg =
+        static_cast<std::int16_t>(std::lround(std::clamp(a.pitch_deg, -180.0, 180.0) * 100));
+    s.last.alarm_roll_cdeg =
+        static_cast<std::int16_t>(std::lround(std::clamp(a.roll_deg, -180.0, 180.0) * 100));
   }
   if (!s.nmt.pdo_allowed()) return;
   const auto frames = s.pdo.on_sample(p, now_us);
@@ -235,8 +242,8 @@ void Device::apply_config_locked(const DeviceConfig& before, std::int64_t now_us
     comm.sync_start = t.sync_start;
     s.pdo.configure(i, comm, now_us);
   }
-  const std::uint32_t emcy_id = (0x80u + static_cast<std::uint32_t>(node)) |
-                                (c.emcy_enabled ? 0u : Emcy::kCobIdInvalid);
+  const std::uint32_t emcy_id =
+      (0x80u + static_cast<std::uint32_t>(node)) | (c.emcy_enabled ? 0u : Emcy::kCobIdInvalid);
   if (s.emcy.cob_id() != emcy_id) {
     // The CAN-ID only changes while the EMCY is not valid (CiA 301): invalidate first.
     (void)s.emcy.set_cob_id(s.emcy.cob_id() | Emcy::kCobIdInvalid);
@@ -319,9 +326,9 @@ void Device::on_frame(const bus::CanFrame& frame, std::int64_t now_us) {
       const auto st = state_.nmt.state();
       if (st == P::NmtState::kOperational) state_.pdo.reset(now_us);
       if (st == P::NmtState::kStopped) sdo_.reset();
-      log(std::string("NMT: ") + (st == P::NmtState::kOperational    ? "operational"
-                                  : st == P::NmtState::kStopped      ? "stopped"
-                                                                     : "pre-operational"));
+      log(std::string("NMT: ") + (st == P::NmtState::kOperational ? "operational"
+                                  : st == P::NmtState::kStopped   ? "stopped"
+                                                                  : "pre-operational"));
     }
   } else if (frame.id == P::kLssMasterId) {
     if (lss_) {
@@ -365,12 +372,12 @@ void Device::poll_can(std::int64_t now_us) {
 
 // --- the object dictionary ---------------------------------------------------------------------
 
-P::Result<std::vector<std::uint8_t>> Device::sdo_read(P::SdoAddress address,
-                                                      std::int64_t now_us) {
+P::Result<std::vector<std::uint8_t>> Device::sdo_read(P::SdoAddress address, std::int64_t now_us) {
   const auto entry = P::find_entry(address.index, address.sub);
   if (!entry) return entry.error();
   const P::OdEntry& e = **entry;
-  if (e.type == P::DataType::kVisibleString) return std::vector<std::uint8_t>(e.text.begin(), e.text.end());
+  if (e.type == P::DataType::kVisibleString)
+    return std::vector<std::uint8_t>(e.text.begin(), e.text.end());
   const auto value = read_entry(e, now_us, Channel::kCan);
   if (!value) return value.error();
   std::vector<std::uint8_t> bytes(P::type_size(e.type));
@@ -541,8 +548,7 @@ void Device::update_filters() {
     filters.push_back({P::kNmtCobId, 0x7FF});
     filters.push_back({P::kLssMasterId, 0x7FF});
     filters.push_back({state_.config.sync_cob_id, 0x7FF});
-    if (P::valid_node(state_.node_id))
-      filters.push_back({P::kSdoRxBase + state_.node_id, 0x7FF});
+    if (P::valid_node(state_.node_id)) filters.push_back({P::kSdoRxBase + state_.node_id, 0x7FF});
   }
   can_->set_filters(filters);
 }
@@ -568,8 +574,8 @@ void Device::run(const std::atomic<bool>& stop) {
       }
     });
   }
-  const auto period_us =
-      static_cast<std::int64_t>(std::llround(1e6 / (setup_.source ? setup_.source->odr_hz() : 100.0)));
+  const auto period_us = static_cast<std::int64_t>(
+      std::llround(1e6 / (setup_.source ? setup_.source->odr_hz() : 100.0)));
   Pacer pacer(period_us, monotonic_now_us());
   while (!stop) {
     const auto due = pacer.next_due_us();

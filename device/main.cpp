@@ -1,11 +1,11 @@
 // inclino-device: the inclinometer's sensor loop, publishing on SocketCAN and Modbus RTU.
+#include <openssl/rand.h>
 #include <CLI/CLI.hpp>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <openssl/rand.h>
 
 #include "bus/socketcan.hpp"
 #include "calib/model.hpp"
@@ -20,7 +20,9 @@ namespace {
 
 std::atomic<bool> g_stop{false};
 
-void on_signal(int) { g_stop = true; }
+void on_signal(int) {
+  g_stop = true;
+}
 
 void log_line(const std::string& line) {
   std::fprintf(stderr, "inclino-device: %s\n", line.c_str());
@@ -31,7 +33,8 @@ nlohmann::json sim_truth(std::uint64_t seed) {
   const auto sensor = inclino::sim::SimSensor::from_seed(seed);
   nlohmann::json j;
   j["seed"] = seed;
-  for (const auto& [name, value] : inclino::sim::error_fields(sensor.errors())) j["errors"][name] = value;
+  for (const auto& [name, value] : inclino::sim::error_fields(sensor.errors()))
+    j["errors"][name] = value;
   const auto X = sensor.exact_calibration();
   for (int r = 0; r < 4; ++r) j["X"].push_back({X(r, 0), X(r, 1), X(r, 2)});
   const auto p = inclino::calib::to_params(X);
@@ -50,9 +53,11 @@ int main(int argc, char** argv) {
       "(a CiA 301/410 CANopen node: NMT, TPDOs with CRC and alive counter, SYNC, SDO, EMCY, LSS)\n"
       "and as Modbus RTU registers.\n"
       "Examples:\n"
-      "  inclino-device --can vcan0 --node 1 --sensor sim --sim-seed 7 --store /var/lib/inclino.store \\\n"
+      "  inclino-device --can vcan0 --node 1 --sensor sim --sim-seed 7 --store "
+      "/var/lib/inclino.store \\\n"
       "                 --secret-file /etc/inclino/secret.hex\n"
-      "  inclino-device --can none --sensor iio:/sys/bus/iio/devices/iio:device0 --store s.store \\\n"
+      "  inclino-device --can none --sensor iio:/sys/bus/iio/devices/iio:device0 --store s.store "
+      "\\\n"
       "                 --modbus-rtu /dev/ttyUSB0 --modbus-baud 19200 --modbus-parity E\n"
       "  inclino-device --can can0 --node unconfigured --serial 1001 --sensor sim --store s.store\n"
       "  inclino-device --check-store /var/lib/inclino.store\n"
@@ -84,7 +89,8 @@ int main(int argc, char** argv) {
   app.add_option("--sim-seed", sim_seed, "draws the simulated device's errors");
   app.add_option("--sim-pitch", sim_pitch, "initial rig pitch, deg");
   app.add_option("--sim-roll", sim_roll, "initial rig roll, deg");
-  app.add_option("--odr", odr_hz, "sample rate (ODR) of the simulator and of replay sources, Hz")->check(CLI::Range(1.0, 1000.0));
+  app.add_option("--odr", odr_hz, "sample rate (ODR) of the simulator and of replay sources, Hz")
+      ->check(CLI::Range(1.0, 1000.0));
   app.add_option("--store", store_path, "parameter store file");
   app.add_option("--secret-file", secret_file, "security secret: 16..64 bytes as hex on one line");
   app.add_option("--modbus-rtu", modbus_dev, "serial device for the Modbus RTU slave");
@@ -92,7 +98,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({9600u, 19200u, 38400u, 57600u, 115200u}));
   app.add_option("--modbus-parity", modbus_parity, "N, E or O (default: stored, factory E)")
       ->check(CLI::IsMember({"N", "E", "O"}));
-  app.add_option("--modbus-slave", modbus_slave, "slave address 1..247 (default: stored, factory 1)")
+  app.add_option("--modbus-slave", modbus_slave,
+                 "slave address 1..247 (default: stored, factory 1)")
       ->check(CLI::Range(1, 247));
   app.add_option("--check-store", check_store, "validate a store file, print it as JSON, exit 0/1");
   app.add_flag("--print-sim-truth", print_truth,
@@ -137,7 +144,8 @@ int main(int argc, char** argv) {
     setup.config.node_id = static_cast<std::uint8_t>(node);
   }
   if (modbus_baud != 0) setup.config.modbus_baud = modbus_baud;
-  if (!modbus_parity.empty()) setup.config.modbus_parity = static_cast<device::Parity>(modbus_parity[0]);
+  if (!modbus_parity.empty())
+    setup.config.modbus_parity = static_cast<device::Parity>(modbus_parity[0]);
   if (modbus_slave != 0) setup.config.modbus_slave = static_cast<std::uint8_t>(modbus_slave);
   // The unit's serial: the command line, the store, the simulator's seed, or a random draw.
   if (serial != 0) {
@@ -147,7 +155,8 @@ int main(int argc, char** argv) {
       setup.config.serial_number = device::sim_serial(sim_seed);
     } else {
       std::uint32_t drawn = 0;
-      while (drawn == 0 && RAND_bytes(reinterpret_cast<unsigned char*>(&drawn), sizeof drawn) == 1) {
+      while (drawn == 0 &&
+             RAND_bytes(reinterpret_cast<unsigned char*>(&drawn), sizeof drawn) == 1) {
       }
       setup.config.serial_number = drawn;
     }
@@ -207,13 +216,12 @@ int main(int argc, char** argv) {
   const std::string node_text =
       dev.node() == device::kNodeUnconfigured ? "unconfigured (LSS)" : std::to_string(dev.node());
   log_line("running: node " + node_text + ", serial " + std::to_string(dev.config().serial_number) +
-           " on " + can_iface +
-           (modbus_dev.empty() ? "" : ", Modbus RTU on " + modbus_dev));
+           " on " + can_iface + (modbus_dev.empty() ? "" : ", Modbus RTU on " + modbus_dev));
   dev.run(g_stop);
   if (modbus) modbus->stop();
   const auto& c = dev.counters();
-  log_line("stopped: malformed frames " + std::to_string(c.rx_malformed.load()) +
-           ", SDO aborts " + std::to_string(c.sdo_aborts.load()) + ", Modbus exceptions " +
+  log_line("stopped: malformed frames " + std::to_string(c.rx_malformed.load()) + ", SDO aborts " +
+           std::to_string(c.sdo_aborts.load()) + ", Modbus exceptions " +
            std::to_string(c.modbus_exceptions.load()) + ", CAN send errors " +
            std::to_string(c.tx_errors.load()));
   return 0;

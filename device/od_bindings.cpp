@@ -28,14 +28,20 @@ namespace {
         }                                                                          \
   }
 
-std::uint32_t enc(const P::OdEntry& e, double v) { return P::encode_value(e.type, v); }
+std::uint32_t enc(const P::OdEntry& e, double v) {
+  return P::encode_value(e.type, v);
+}
 
 std::int16_t centi(double deg) {
   return static_cast<std::int16_t>(std::clamp(std::lround(deg * 100.0), -18000L, 18000L));
 }
 
-const Outputs& out(const OdCall& c) { return c.state.snapshot.out; }
-bool fault(const OdCall& c) { return c.state.sensor_fault; }
+const Outputs& out(const OdCall& c) {
+  return c.state.snapshot.out;
+}
+bool fault(const OdCall& c) {
+  return c.state.sensor_fault;
+}
 
 // --- communication objects -------------------------------------------------------------------
 
@@ -91,7 +97,8 @@ P::Result<std::uint32_t> read_serial(const OdCall& c, const P::OdEntry&) {
   return c.state.config.serial_number;
 }
 P::Status write_sync_cob_id(const OdCall& c, const P::OdEntry&, double v, std::uint32_t) {
-  const auto id = static_cast<std::uint32_t>(v);  // the table refuses bits 11..31 (bit 30: producer)
+  const auto id =
+      static_cast<std::uint32_t>(v);  // the table refuses bits 11..31 (bit 30: producer)
   if (P::restricted_can_id(id) && id != P::kSyncCobId) return Error::kOutOfRange;
   c.state.config.sync_cob_id = static_cast<std::uint16_t>(id);
   return P::Ok{};
@@ -329,8 +336,7 @@ OdBinding hook(std::uint16_t i, std::uint8_t s, OdReadHook r, OdWriteHook w = nu
   return OdBinding{i, s, std::nullopt, r, w, {}};
 }
 // A stored field whose writes a hook checks first.
-OdBinding checked(std::uint16_t i, std::uint8_t s, OdField f, OdWriteHook w,
-                  std::string_view key) {
+OdBinding checked(std::uint16_t i, std::uint8_t s, OdField f, OdWriteHook w, std::string_view key) {
   return OdBinding{i, s, f, nullptr, w, key};
 }
 
@@ -366,8 +372,8 @@ std::vector<OdBinding> make_bindings() {
                            "tilt_inhibit_100us", "tilt_sync_start");
   tpdo_bindings<kTpdoAccel>(t, "accel", "accel_period_ms", "accel_transmission_type",
                             "accel_inhibit_100us", "accel_sync_start");
-  tpdo_bindings<kTpdoRaw>(t, "raw", "raw_period_ms", "raw_transmission_type",
-                          "raw_inhibit_100us", "raw_sync_start");
+  tpdo_bindings<kTpdoRaw>(t, "raw", "raw_period_ms", "raw_transmission_type", "raw_inhibit_100us",
+                          "raw_sync_start");
   tpdo_bindings<kTpdoAlarm>(t, "alarm", "alarm_period_ms", "alarm_transmission_type",
                             "alarm_inhibit_100us", "alarm_sync_start");
   t.push_back(checked(0x1F80, 0, INCLINO_FIELD(nmt_startup), write_nmt_startup, "nmt_startup"));

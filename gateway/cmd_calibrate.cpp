@@ -8,6 +8,7 @@
 // Any failing step leaves the device on its old parameters and names the step.
 #include <unistd.h>
 
+#include <fmt/format.h>
 #include <Eigen/Geometry>
 #include <atomic>
 #include <chrono>
@@ -15,7 +16,6 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
-#include <fmt/format.h>
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -28,6 +28,7 @@
 #include "gateway/capture_controller.hpp"
 #include "gateway/commands.hpp"
 #include "gateway/common.hpp"
+#include "gateway/nmt_master.hpp"
 #include "gateway/report.hpp"
 #include "gateway/rig.hpp"
 #include "gateway/sdo_client.hpp"
@@ -56,7 +57,9 @@ struct Options {
   bool json = false;
 };
 
-std::int64_t mono_ms() { return steady_us() / 1000; }
+std::int64_t mono_ms() {
+  return steady_us() / 1000;
+}
 
 // The rig angles of a face, tilted by `error_deg` about a random horizontal axis.
 calib::RigAngles placed(calib::Position p, double error_deg, std::mt19937& rng) {
@@ -64,7 +67,8 @@ calib::RigAngles placed(calib::Position p, double error_deg, std::mt19937& rng) 
   if (error_deg == 0) return nominal;
   const Eigen::Vector3d g0 = calib::position_target_g(p);
   std::uniform_real_distribution<double> angle(0, 2 * M_PI);
-  Eigen::Vector3d any = std::fabs(g0.x()) < 0.5 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  Eigen::Vector3d any =
+      std::fabs(g0.x()) < 0.5 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
   const Eigen::Vector3d u = g0.cross(any).normalized();
   const Eigen::Vector3d v = g0.cross(u);
   const double a = angle(rng);
@@ -139,10 +143,9 @@ void Calibration::progress(const CaptureStatus& s, const std::string& target) {
   std::string bar(static_cast<std::size_t>(fill), '#');
   bar += std::string(static_cast<std::size_t>(width - fill), '.');
   const std::string face = s.face ? std::string(calib::position_name(*s.face)) : "ambiguous";
-  std::fprintf(stderr, "%s[%d/6] %-7s face %-9s %-6s %-9s [%s] %3.0f%%%s", tty ? "\r" : "",
-               s.done, target.c_str(), face.c_str(), s.still ? "still" : "moving",
-               to_string(s.state), bar.c_str(), s.progress * 100,
-               tty && !s.face_finished ? "" : "\n");
+  std::fprintf(stderr, "%s[%d/6] %-7s face %-9s %-6s %-9s [%s] %3.0f%%%s", tty ? "\r" : "", s.done,
+               target.c_str(), face.c_str(), s.still ? "still" : "moving", to_string(s.state),
+               bar.c_str(), s.progress * 100, tty && !s.face_finished ? "" : "\n");
   std::fflush(stderr);
 }
 
@@ -167,8 +170,8 @@ bool Calibration::capture_until(std::optional<calib::Position> face, int timeout
     if (log_) log_ << P::format_candump({rx.time_us, o_.iface, rx.frame}) << "\n";
     const auto raw = P::decode_raw(o_.node, rx.frame);
     if (!raw) continue;
-    const auto& s = ctl_->add(Eigen::Vector3d(raw->ax_lsb, raw->ay_lsb, raw->az_lsb),
-                              raw->sample_counter);
+    const auto& s =
+        ctl_->add(Eigen::Vector3d(raw->ax_lsb, raw->ay_lsb, raw->az_lsb), raw->sample_counter);
     progress(s, target);
     if (s.face_finished && (!face || ctl_->done(*face))) return true;
   }
@@ -199,16 +202,33 @@ int Calibration::run() {
 
   // 1. Find the node, read identity and the current parameters.
   std::fprintf(stderr, "calibrate: looking for node %d on %s\n", o_.node, o_.iface.c_str());
-  if (find_node(*raw_bus_, o_.node, 3000) != o_.node)
+  // Raw frames are PDOs: the node must be operational. One in pre-operational (0x1F80 bit 2
+  // set) is started; a stopped one was stopped on purpose by a master, so it is left alone.
+  bool started = false;
+  const auto state = ensure_operational(*raw_bus_, o_.node, 3000, started);
+  if (!state)
     return fail("find node", "no heartbeat from node " + std::to_string(o_.node), kExitBus);
+  if (*state == P::NmtState::kStopped)
+    return fail("find node",
+                "node " + std::to_string(o_.node) +
+                    " is NMT-stopped: send it NMT start (or pre-operational) first",
+                kExitBus);
+  if (*state != P::NmtState::kOperational)
+    return fail("find node", "node " + std::to_string(o_.node) + " did not become operational",
+                kExitBus);
+  if (started)
+    std::fprintf(stderr, "calibrate: node %d was pre-operational; started it (NMT start)\n",
+                 o_.node);
   std::uint32_t device_type = 0, serial = 0, revision = 0, crc_before = 0;
   if (!sdo_ok(sdo_->read(0x1000, 0, device_type), "identity") ||
       !sdo_ok(sdo_->read(0x1018, 4, serial), "identity") ||
       !sdo_ok(sdo_->read(0x1018, 3, revision), "identity"))
     return fail(failure_.first, failure_.second, kExitBus);
   if (device_type != P::kDeviceType)
-    return fail("identity", "device type 0x" + fmt::format("{:08X}", device_type) +
-                                " is not an inclinometer (0x0000019A)", kExitBus);
+    return fail("identity",
+                "device type 0x" + fmt::format("{:08X}", device_type) +
+                    " is not an inclinometer (0x0000019A)",
+                kExitBus);
   result_["identity"] = {{"device_type", device_type}, {"serial", serial}, {"revision", revision}};
   calib::Params12 old_params{};
   for (std::uint8_t i = 0; i < 12; ++i) {
@@ -220,8 +240,8 @@ int Calibration::run() {
   if (!sdo_ok(sdo_->read(0x2100, 13, crc_before), "read parameters"))
     return fail(failure_.first, failure_.second, kExitBus);
   const calib::Matrix43 X_before = calib::from_params(old_params);
-  std::fprintf(stderr, "calibrate: node %d, serial %u, parameters CRC-32 0x%08X\n", o_.node,
-               serial, crc_before);
+  std::fprintf(stderr, "calibrate: node %d, serial %u, parameters CRC-32 0x%08X\n", o_.node, serial,
+               crc_before);
 
   // 2. Unlock, start the session, receive Raw.
   if (interrupted()) return fail("unlock", "interrupted (Ctrl-C)", kExitInterrupted);
@@ -230,8 +250,8 @@ int Calibration::run() {
   if (!sdo_ok(sdo_->write(0x2200, 1, 1, 1), "start session"))
     return fail(failure_.first, failure_.second, kExitBus);
   session_started_ = true;
-  raw_bus_->set_filters({{P::kRawBase + n, 0x7FF}, {P::kHeartbeatBase + n, 0x7FF},
-                         {P::kEmcyBase + n, 0x7FF}});
+  raw_bus_->set_filters(
+      {{P::kRawBase + n, 0x7FF}, {P::kHeartbeatBase + n, 0x7FF}, {P::kEmcyBase + n, 0x7FF}});
   last_keepalive_ms_ = mono_ms();
 
   // 3. The six faces.
@@ -243,9 +263,10 @@ int Calibration::run() {
     for (const auto p : calib::kAllPositions) {
       const auto angles = placed(p, o_.rig_error_deg, rng_);
       placements_.push_back({{"position", calib::position_name(p)},
-                             {"pitch_deg", angles.pitch_deg}, {"roll_deg", angles.roll_deg}});
-      if (!sdo_ok(move_rig(*sdo_, angles.pitch_deg, angles.roll_deg), "rig " +
-                  std::string(calib::position_name(p))))
+                             {"pitch_deg", angles.pitch_deg},
+                             {"roll_deg", angles.roll_deg}});
+      if (!sdo_ok(move_rig(*sdo_, angles.pitch_deg, angles.roll_deg),
+                  "rig " + std::string(calib::position_name(p))))
         return fail(failure_.first, failure_.second, kExitBus);
       last_progress_step_ = -1;
       if (!capture_until(p, 30000)) break;
@@ -254,18 +275,23 @@ int Calibration::run() {
     while (!g_abort && ctl_->status().state != CaptureState::kComplete) {
       std::string remaining;
       for (const auto p : calib::kAllPositions)
-        if (!ctl_->done(p)) remaining += std::string(remaining.empty() ? "" : ", ") +
-                                         std::string(calib::position_name(p));
-      std::fprintf(stderr, "\ncalibrate: place the device with one of these faces down and hold "
-                           "it still: %s\n", remaining.c_str());
+        if (!ctl_->done(p))
+          remaining +=
+              std::string(remaining.empty() ? "" : ", ") + std::string(calib::position_name(p));
+      std::fprintf(stderr,
+                   "\ncalibrate: place the device with one of these faces down and hold "
+                   "it still: %s\n",
+                   remaining.c_str());
       if (!capture_until(std::nullopt, 300000)) break;
     }
   }
   if (g_abort) return fail("capture", "interrupted (Ctrl-C)", kExitInterrupted);
   if (ctl_->status().state != CaptureState::kComplete)
     return fail(failure_.first.empty() ? "capture" : failure_.first, failure_.second, kExitFailed);
-  result_["capture"] = {{"samples", ctl_->samples()}, {"lost_samples", ctl_->lost_samples()},
-                        {"restarts", ctl_->status().restarts}, {"seconds", o_.seconds}};
+  result_["capture"] = {{"samples", ctl_->samples()},
+                        {"lost_samples", ctl_->lost_samples()},
+                        {"restarts", ctl_->status().restarts},
+                        {"seconds", o_.seconds}};
   if (o_.rig == "sim")
     result_["rig"] = {{"error_deg", o_.rig_error_deg}, {"placements", placements_}};
 
@@ -310,8 +336,10 @@ int Calibration::run() {
   if (!sdo_ok(sdo_->read(0x2100, 13, crc_live), "verify"))
     return fail(failure_.first, failure_.second, kExitBus);
   if (crc_live != crc)
-    return fail("verify", fmt::format("live CRC-32 0x{:08X} differs from the written 0x{:08X}",
-                                      crc_live, crc), kExitFailed);
+    return fail(
+        "verify",
+        fmt::format("live CRC-32 0x{:08X} differs from the written 0x{:08X}", crc_live, crc),
+        kExitFailed);
   if (interrupted()) return fail("store", "interrupted (Ctrl-C)", kExitInterrupted);
   // The store fsyncs on the device: allow it more than a plain SDO transfer.
   sdo_->set_timeout_ms(5000);
@@ -321,9 +349,13 @@ int Calibration::run() {
     if (sdo_->failure().error == P::Error::kTimeout) {
       std::uint32_t live = 0;
       if (sdo_->read(0x2100, 13, live) && live == crc)
-        return fail("store", "no answer to the store request; the device runs the new parameters "
-                             "(CRC-32 " + fmt::format("0x{:08X}", crc) + ") but whether they "
-                             "are stored is unknown: read 0x2100:13 after a restart", kExitBus);
+        return fail("store",
+                    "no answer to the store request; the device runs the new parameters "
+                    "(CRC-32 " +
+                        fmt::format("0x{:08X}", crc) +
+                        ") but whether they "
+                        "are stored is unknown: read 0x2100:13 after a restart",
+                    kExitBus);
     }
     return fail("store", sdo_->failure().text, kExitFailed);
   }
@@ -377,7 +409,8 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(0.0, 10.0));
   sub->add_option("--rig-seed", o->rig_seed, "seed of the placement errors")->capture_default_str();
   sub->add_option("--seconds", o->seconds, "capture time per position, s")
-      ->check(CLI::Range(2.0, 60.0))->capture_default_str();
+      ->check(CLI::Range(2.0, 60.0))
+      ->capture_default_str();
   sub->add_option("--nominal-lsb-per-g", o->nominal_lsb_per_g,
                   "the part's datasheet sensitivity (LIS3DH-class +-2 g: 1000; ADXL345: 256)")
       ->check(CLI::PositiveNumber)

@@ -3,6 +3,8 @@
 #include <cstdlib>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 #include "gateway/commands.hpp"
 #include "gateway/common.hpp"
@@ -33,10 +35,17 @@ const P::OdEntry* lookup(const std::string& what) {
 nlohmann::json describe(const P::OdEntry& e) {
   char idx[16];
   std::snprintf(idx, sizeof idx, "0x%04X:%u", e.index, e.sub);
-  return {{"address", idx},      {"name", e.name},          {"type", P::to_string(e.type)},
-          {"access", P::to_string(e.access)}, {"unit", e.unit}, {"min", e.min},
-          {"max", e.max},        {"default", e.default_value}, {"needs_unlock", e.needs_unlock},
-          {"stored", e.stored},  {"description", e.description}};
+  return {{"address", idx},
+          {"name", e.name},
+          {"type", P::to_string(e.type)},
+          {"access", P::to_string(e.access)},
+          {"unit", e.unit},
+          {"min", e.min},
+          {"max", e.max},
+          {"default", e.default_value},
+          {"needs_unlock", e.needs_unlock},
+          {"stored", e.stored},
+          {"description", e.description}};
 }
 
 struct Opts {
@@ -64,6 +73,7 @@ void add_params_command(CLI::App& app, int& exit_code) {
       "  inclino-gateway params list\n"
       "  inclino-gateway params get tilt_period --can vcan0 --node 1\n"
       "  inclino-gateway params get 0x2100:13 --json\n"
+      "  inclino-gateway params get device_name --can vcan0 --node 1     # segmented upload\n"
       "  inclino-gateway params set alarm_pitch_limit 1500 --secret-file s.hex --store\n"
       "  inclino-gateway params reset --secret-file s.hex");
   auto o = std::make_shared<Opts>();
@@ -77,8 +87,8 @@ void add_params_command(CLI::App& app, int& exit_code) {
       std::cout << j.dump(2) << "\n";
       return;
     }
-    std::printf("%-10s %-26s %-10s %-5s %-10s %-24s %s\n", "address", "name", "type", "acc",
-                "unit", "range", "unlock");
+    std::printf("%-10s %-26s %-10s %-5s %-10s %-24s %s\n", "address", "name", "type", "acc", "unit",
+                "range", "unlock");
     for (const auto& e : P::od_entries()) {
       char range[48];
       std::snprintf(range, sizeof range, "%g..%g", e.min, e.max);
@@ -103,6 +113,23 @@ void add_params_command(CLI::App& app, int& exit_code) {
     if (!bus) return void(exit_code = kExitBus);
     bus->set_filters({{0x580u + static_cast<unsigned>(o->node), 0x7FF}});
     SdoClient sdo(*bus, o->node);
+    if (e->type == P::DataType::kVisibleString) {
+      // Text (0x1008..0x100A) comes by a segmented upload.
+      std::vector<std::uint8_t> bytes;
+      if (!sdo.read_bytes(e->index, e->sub, bytes)) {
+        std::fprintf(stderr, "params: %s\n", sdo.failure().text.c_str());
+        return void(exit_code = kExitBus);
+      }
+      const std::string text(bytes.begin(), bytes.end());
+      if (o->json) {
+        auto j = describe(*e);
+        j["value"] = text;
+        std::cout << j.dump() << "\n";
+      } else {
+        std::printf("%.*s = %s\n", static_cast<int>(e->name.size()), e->name.data(), text.c_str());
+      }
+      return;
+    }
     double v = 0;
     if (!sdo.read(*e, v)) {
       std::fprintf(stderr, "params: %s\n", sdo.failure().text.c_str());

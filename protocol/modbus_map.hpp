@@ -27,8 +27,8 @@ enum class RegisterType : std::uint8_t {
 
 // Access, range, default and unlock of a register.
 struct RegisterLimits {
-  Access access;       // ro, wo, rw (input registers are ro)
-  double min;          // writable raw range (inclusive)
+  Access access;  // ro, wo, rw (input registers are ro)
+  double min;     // writable raw range (inclusive)
   double max;
   double default_value;  // raw
   bool needs_unlock;     // writes need the security unlock (registers 16..20 or SDO 0x2300)

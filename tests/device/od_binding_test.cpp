@@ -1,0 +1,82 @@
+// The binding table against the protocol's object dictionary: one binding per entry at most,
+// each naming a real entry, and every writable entry bound to storage or a hook.
+#include "device/od_binding.hpp"
+
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "device/node_state.hpp"
+#include "protocol/object_dictionary.hpp"
+
+namespace inclino::device {
+namespace {
+
+namespace P = protocol;
+
+TEST(OdBinding, EveryBindingNamesOneRealEntry) {
+  std::set<std::pair<int, int>> seen;
+  for (const OdBinding& b : od_bindings()) {
+    EXPECT_TRUE(P::find_entry(b.index, b.sub).ok()) << std::hex << b.index << ":" << int(b.sub);
+    EXPECT_TRUE(seen.insert({b.index, b.sub}).second)
+        << "bound twice: " << std::hex << b.index << ":" << int(b.sub);
+    EXPECT_TRUE(b.field || b.read || b.write) << std::hex << b.index << ":" << int(b.sub);
+  }
+}
+
+TEST(OdBinding, EveryWritableEntryHasStorageOrAHook) {
+  for (const P::OdEntry& e : P::od_entries()) {
+    if (e.access != P::Access::kRw && e.access != P::Access::kWo) continue;
+    const OdBinding* b = find_binding(e.index, e.sub);
+    ASSERT_NE(b, nullptr) << e.name;
+    EXPECT_TRUE(b->field || b->write) << e.name;
+  }
+}
+
+TEST(OdBinding, StoredFieldsHaveStoreKeysAndOnlyThey) {
+  for (const OdBinding& b : od_bindings()) {
+    const P::OdEntry& e = **P::find_entry(b.index, b.sub);
+    if (b.field) {
+      EXPECT_TRUE(e.stored) << e.name << " has storage but the table says it is not stored";
+      EXPECT_FALSE(b.store_key.empty()) << e.name;
+    } else {
+      EXPECT_TRUE(b.store_key.empty()) << e.name;
+    }
+  }
+}
+
+// Reads and writes through the table's checks, on a NodeState of its own.
+TEST(OdBinding, ReadAndWriteGoThroughTheTableChecks) {
+  NodeState s(5, true);
+  const OdCall call{s, 0, Channel::kCan};
+  const auto& hb = **P::find_entry(0x1017, 0);
+  ASSERT_TRUE(od_write(call, hb, 250, 2).ok());
+  EXPECT_EQ(s.config.heartbeat_ms, 250);
+  EXPECT_EQ(*od_read(call, hb), 250u);
+  // Node-relative constants and COB-IDs follow the active node: 0x1200:1 = 0x600 + 5.
+  EXPECT_EQ(*od_read(call, **P::find_entry(0x1200, 1)), 0x605u);
+  EXPECT_EQ(*od_read(call, **P::find_entry(0x1800, 1)), 0x185u);
+  // 0x1800:1: only bit 31 may change; another CAN-ID is refused (0x06090030).
+  const auto& tilt_cob = **P::find_entry(0x1800, 1);
+  EXPECT_TRUE(od_write(call, tilt_cob, 0x80000185u, 4).ok());
+  EXPECT_FALSE(s.config.tpdo[0].enabled);
+  EXPECT_EQ(od_write(call, tilt_cob, 0x186u, 4).error(), P::Error::kOutOfRange);
+  // Transmission types 241..253 are refused, 1..240 and 254/255 taken.
+  const auto& type = **P::find_entry(0x1800, 2);
+  EXPECT_EQ(od_write(call, type, 245, 1).error(), P::Error::kOutOfRange);
+  EXPECT_TRUE(od_write(call, type, 3, 1).ok());
+  EXPECT_EQ(s.config.tpdo[0].transmission_type, 3);
+  // Protected without the unlock: the alarm limit (0x08000022).
+  EXPECT_EQ(od_write(call, **P::find_entry(0x2400, 1), 1500, 2).error(), P::Error::kLocked);
+  // A constant: its table value; a VISIBLE_STRING cannot be written.
+  EXPECT_EQ(*od_read(call, **P::find_entry(0x1000, 0)), 0x0000019Au);
+  EXPECT_EQ(od_write(call, **P::find_entry(0x1008, 0), 0, 4).error(), P::Error::kReadOnly);
+  // 0x1F80: 0 or 4 only.
+  const auto& startup = **P::find_entry(0x1F80, 0);
+  EXPECT_EQ(od_write(call, startup, 1, 4).error(), P::Error::kOutOfRange);
+  EXPECT_TRUE(od_write(call, startup, 4, 4).ok());
+  EXPECT_EQ(s.config.nmt_startup, 4u);
+}
+
+}  // namespace
+}  // namespace inclino::device

@@ -128,6 +128,27 @@ class CalibrateTest(unittest.TestCase):
             for name, live in r["params"].items():
                 self.assertAlmostEqual(offline[name], live, delta=abs(live) * 1e-6 + 1e-12, msg=name)
 
+    def test_a_pre_operational_node_is_started_then_calibrated(self):
+        dev = self.start(4, 44)
+        sdo = lib.Sdo(self.bus, 4)
+        sdo.unlock(dev.secret)
+        sdo.write(0x1F80, 0, 4, 4)  # bit 2: wait in pre-operational for an NMT start
+        sdo.write(0x1010, 1, 0x65766173, 4)
+        del sdo
+        dev.stop()
+        dev.start(self.bus)  # boots from the store: pre-operational
+        tilts = [m for m in lib.collect_any(self.bus, 1.5) if m.arbitration_id == 0x184]
+        beats = [m.data[0] for m in lib.collect_any(self.bus, 1.5) if m.arbitration_id == 0x704]
+        self.assertEqual(tilts, [], "Tilt flowed in pre-operational")
+        self.assertIn(0x7F, beats)
+        p = calibrate(dev, "--rig", "sim")
+        out, err = p.communicate(timeout=240)
+        self.assertEqual(p.returncode, 0, err[-2000:])
+        self.assertIn("was pre-operational; started it (NMT start)", err)
+        self.assertTrue(json.loads(out)["ok"])
+        self.assertGreater(len([m for m in lib.collect_any(self.bus, 0.5)
+                                if m.arbitration_id == 0x184]), 20)
+
     def test_rig_error_1_deg_succeeds_with_a_larger_residual(self):
         dev = self.start(5, 205)
         p = calibrate(dev, "--rig", "sim", "--rig-error", "1", out=os.path.join(OUT, "rig-error"))

@@ -1,3 +1,17 @@
+// The DBC writer; the message list and the SYNC DLC decision are at the top of dbc_writer.hpp.
+//
+//   SG_ Name : start|size@1+ (factor,0) [min|max] "unit" Receiver      plain signal
+//   SG_ Command M : 0|8@1+ ...                                           multiplexer switch
+//   SG_ Mode m4 : 8|8@1+ ...                                             present when Command = 4
+//   SG_MUL_VAL_ id Signal Switch lo-hi, ...;                            extended multiplexing
+//
+// The LSS messages use simple multiplexing (one switch, byte 0); the SDO messages extended
+// multiplexing (command specifier, then the object). Frame layouts: CiA 301 v4.2 (NMT, SYNC,
+// SDO, EMCY, heartbeat; protocol/nmt.hpp, sdo.hpp, frames.hpp) and CiA 305 v3.0 (LSS,
+// protocol/lss.hpp). Sources: the DBC syntax as the canmatrix 0.9.5 (Debian python3-canmatrix)
+// and cantools parsers read it; canmatrix canmatrix.py (Frame.unpack: any length other than the
+// DLC raises DecodingFrameLength) and cantools src/cantools/database/can/message.py
+// (decode(allow_truncated=...)), read for the SYNC DLC decision.
 #include "protocol/dbc_writer.hpp"
 
 #include <algorithm>
@@ -7,6 +21,8 @@
 #include <vector>
 
 #include "protocol/frames.hpp"
+#include "protocol/lss.hpp"
+#include "protocol/nmt.hpp"
 #include "protocol/object_dictionary.hpp"
 #include "protocol/sdo.hpp"
 
@@ -55,6 +71,94 @@ constexpr std::array kEmcySignals = std::to_array<DbcSignal>({
     {"ManufacturerData", 24, 40, false, 1, 0, 1099511627775, "", "Manufacturer-specific bytes"},
 });
 
+// Network-wide messages. NMT and SYNC: CiA 301 §7.2.8.3.1, §7.2.5.3.1 (table in nmt.hpp). LSS:
+// CiA 305 (table in lss.hpp); every field is little-endian from byte 1, bytes not listed are
+// reserved (0). Names per service, so that a tool shows what the number is.
+constexpr std::array kNmtSignals = std::to_array<DbcSignal>({
+    {"Command", 0, 8, false, 1, static_cast<std::uint8_t>(NmtCommand::kStart),
+     static_cast<std::uint8_t>(NmtCommand::kResetCommunication), "", "NMT command specifier",
+     kDbcPlain},
+    {"NodeId", 8, 8, false, 1, 0, kMaxNode, "", "Addressed node-ID; 0 = all nodes", kDbcPlain},
+});
+constexpr std::array kSyncSignals = std::to_array<DbcSignal>({
+    {"SyncCounter", 0, 8, false, 1, 1, kSyncCounterMax, "",
+     "SYNC counter 1..0x1019, wraps to 1; absent (DLC 0) when the producer has no counter",
+     kDbcPlain},
+});
+constexpr int kNumberBits = 32;
+constexpr std::array kLssRequestSignals = std::to_array<DbcSignal>({
+    {"Command", 0, 8, false, 1, 0, 255, "", "LSS command specifier", kDbcMultiplexer},
+    {"Mode", 8, 8, false, 1, kLssModeWaiting, kLssModeConfiguration, "",
+     "Switch state global: 0 waiting, 1 configuration", kLssSwitchStateGlobal},
+    {"NodeId", 8, 8, false, 1, 1, kLssUnconfiguredNodeId, "",
+     "Configure node-ID: 1..127, or 255 to leave the node unconfigured", kLssConfigureNodeId},
+    {"TableSelector", 8, 8, false, 1, 0, 255, "",
+     "Configure bit timing: bit timing table, 0 = CiA standard table", kLssConfigureBitTiming},
+    {"TableIndex", 16, 8, false, 1, 0, 255, "",
+     "Configure bit timing: entry of the table (table 0: 0 1000 kbit/s .. 8 10 kbit/s, 9 auto)",
+     kLssConfigureBitTiming},
+    {"SwitchDelay", 8, 16, false, 1, 0, 65535, "ms",
+     "Activate bit timing: delay before and after the switch", kLssActivateBitTiming},
+    {"SelectiveVendorId", 8, kNumberBits, false, 1, 0, 4294967295, "",
+     "Switch state selective: vendor-ID (0x1018:1)", kLssSwitchSelectiveVendor},
+    {"SelectiveProductCode", 8, kNumberBits, false, 1, 0, 4294967295, "",
+     "Switch state selective: product-code (0x1018:2)", kLssSwitchSelectiveProduct},
+    {"SelectiveRevisionNumber", 8, kNumberBits, false, 1, 0, 4294967295, "",
+     "Switch state selective: revision-number (0x1018:3)", kLssSwitchSelectiveRevision},
+    {"SelectiveSerialNumber", 8, kNumberBits, false, 1, 0, 4294967295, "",
+     "Switch state selective: serial-number (0x1018:4); the slave answers 0x44",
+     kLssSwitchSelectiveSerial},
+    {"IdentifyVendorId", 8, kNumberBits, false, 1, 0, 4294967295, "",
+     "Identify remote slave: vendor-ID", kLssIdentifyVendor},
+    {"IdentifyProductCode", 8, kNumberBits, false, 1, 0, 4294967295, "",
+     "Identify remote slave: product-code", kLssIdentifyProduct},
+    {"IdentifyRevisionLow", 8, kNumberBits, false, 1, 0, 4294967295, "",
+     "Identify remote slave: revision-number, lower bound (inclusive)", kLssIdentifyRevisionLow},
+    {"IdentifyRevisionHigh", 8, kNumberBits, false, 1, 0, 4294967295, "",
+     "Identify remote slave: revision-number, upper bound (inclusive)", kLssIdentifyRevisionHigh},
+    {"IdentifySerialLow", 8, kNumberBits, false, 1, 0, 4294967295, "",
+     "Identify remote slave: serial-number, lower bound (inclusive)", kLssIdentifySerialLow},
+    {"IdentifySerialHigh", 8, kNumberBits, false, 1, 0, 4294967295, "",
+     "Identify remote slave: serial-number, upper bound (inclusive); matching slaves answer 0x4F",
+     kLssIdentifySerialHigh},
+    {"IdNumber", 8, kNumberBits, false, 1, 0, 4294967295, "",
+     "Fastscan: the LSS number guessed so far", kLssFastscan},
+    {"BitChecked", 40, 8, false, 1, 0, kLssFastscanConfirm, "",
+     "Fastscan: bits BitChecked..31 of IdNumber are compared; 128 resets the scan and every "
+     "unconfigured slave answers 0x4F",
+     kLssFastscan},
+    {"LssSub", 48, 8, false, 1, 0, 3, "", "Fastscan: LSS number compared now", kLssFastscan},
+    {"LssNext", 56, 8, false, 1, 0, 3, "", "Fastscan: LSS number to compare next", kLssFastscan},
+});
+constexpr std::array kLssResponseSignals = std::to_array<DbcSignal>({
+    {"Command", 0, 8, false, 1, 0, 255, "", "LSS command specifier", kDbcMultiplexer},
+    {"NodeIdError", 8, 8, false, 1, 0, 255, "", "Configure node-ID: error code",
+     kLssConfigureNodeId},
+    {"NodeIdSpecError", 16, 8, false, 1, 0, 255, "",
+     "Configure node-ID: implementation-specific error (when NodeIdError is 255)",
+     kLssConfigureNodeId},
+    {"BitTimingError", 8, 8, false, 1, 0, 255, "", "Configure bit timing: error code",
+     kLssConfigureBitTiming},
+    {"BitTimingSpecError", 16, 8, false, 1, 0, 255, "",
+     "Configure bit timing: implementation-specific error (when BitTimingError is 255)",
+     kLssConfigureBitTiming},
+    {"StoreError", 8, 8, false, 1, 0, 255, "", "Store configuration: error code",
+     kLssStoreConfiguration},
+    {"StoreSpecError", 16, 8, false, 1, 0, 255, "",
+     "Store configuration: implementation-specific error (when StoreError is 255)",
+     kLssStoreConfiguration},
+    {"VendorId", 8, kNumberBits, false, 1, 0, 4294967295, "", "Inquire identity: vendor-ID",
+     kLssInquireVendor},
+    {"ProductCode", 8, kNumberBits, false, 1, 0, 4294967295, "", "Inquire identity: product-code",
+     kLssInquireProduct},
+    {"RevisionNumber", 8, kNumberBits, false, 1, 0, 4294967295, "",
+     "Inquire identity: revision-number", kLssInquireRevision},
+    {"SerialNumber", 8, kNumberBits, false, 1, 0, 4294967295, "", "Inquire identity: serial-number",
+     kLssInquireSerial},
+    {"NodeId", 8, 8, false, 1, 1, kLssUnconfiguredNodeId, "",
+     "Inquire node-ID: the active node-ID, 255 when unconfigured", kLssInquireNodeId},
+});
+
 // Cycle times from the OD defaults where the OD has them.
 int od_default(std::uint16_t index, std::uint8_t sub) {
   auto e = find_entry(index, sub);
@@ -76,6 +180,24 @@ std::vector<DbcMessage> build_messages() {
        kHeartbeatSignals},
       {"Emcy", kEmcyBase, 8, true, 0, "CiA 301 emergency on sensor/store faults and their clearing",
        kEmcySignals},
+  };
+}
+
+std::vector<DbcMessage> build_network_messages() {
+  return {
+      {"Nmt", kNmtCobId, 2, false, 0,
+       "NMT node control (CiA 301), sent by the NMT master: command and node-ID (0 = all)",
+       kNmtSignals, true},
+      {"Sync", kSyncCobId, 1, false, 0,
+       "SYNC (CiA 301, COB-ID 0x1005), sent by the SYNC producer. DLC 0 without a counter "
+       "(0x1019 = 0): decode that frame as truncated, with no signal; DLC 1 with SyncCounter",
+       kSyncSignals, true},
+      {"LssRequest", kLssMasterId, 8, false, 0,
+       "LSS request (CiA 305), master to slaves, multiplexed on the command specifier",
+       kLssRequestSignals, true},
+      {"LssResponse", kLssSlaveId, 8, true, 0,
+       "LSS response (CiA 305), slave to master, multiplexed on the command specifier",
+       kLssResponseSignals, true},
   };
 }
 
@@ -159,6 +281,97 @@ struct Writer {
 
 using ValueTable = std::vector<std::pair<std::uint64_t, std::string>>;
 
+constexpr std::uint64_t cs(NmtCommand c) {
+  return static_cast<std::uint8_t>(c);
+}
+
+ValueTable lss_table_index_values() {
+  ValueTable t;
+  for (std::uint8_t i = 0; i <= kLssBitTimingAuto; ++i) {
+    const auto rate = lss_bit_rate_kbit_s(i);
+    if (!rate) continue;  // reserved
+    t.emplace_back(i, *rate == 0 ? std::string("Automatic bit rate detection")
+                                 : std::to_string(*rate) + " kbit/s");
+  }
+  return t;
+}
+
+ValueTable lss_number_values() {
+  return {{0, "Vendor-ID"}, {1, "Product-code"}, {2, "Revision-number"}, {3, "Serial-number"}};
+}
+
+// The value tables of the network-wide messages (NMT, SYNC, LSS).
+ValueTable network_values(std::string_view message, std::string_view signal) {
+  if (message == "Nmt" && signal == "Command")
+    return {{cs(NmtCommand::kStart), "Start remote node"},
+            {cs(NmtCommand::kStop), "Stop remote node"},
+            {cs(NmtCommand::kEnterPreOperational), "Enter pre-operational"},
+            {cs(NmtCommand::kResetNode), "Reset node"},
+            {cs(NmtCommand::kResetCommunication), "Reset communication"}};
+  if (message == "Nmt" && signal == "NodeId") return {{kNmtBroadcast, "All nodes"}};
+  if (message == "LssRequest") {
+    if (signal == "Command")
+      return {{kLssSwitchStateGlobal, "Switch state global"},
+              {kLssConfigureNodeId, "Configure node-ID"},
+              {kLssConfigureBitTiming, "Configure bit timing parameters"},
+              {kLssActivateBitTiming, "Activate bit timing parameters"},
+              {kLssStoreConfiguration, "Store configuration"},
+              {kLssSwitchSelectiveVendor, "Switch state selective vendor-ID"},
+              {kLssSwitchSelectiveProduct, "Switch state selective product-code"},
+              {kLssSwitchSelectiveRevision, "Switch state selective revision-number"},
+              {kLssSwitchSelectiveSerial, "Switch state selective serial-number"},
+              {kLssIdentifyVendor, "Identify remote slave vendor-ID"},
+              {kLssIdentifyProduct, "Identify remote slave product-code"},
+              {kLssIdentifyRevisionLow, "Identify remote slave revision-number low"},
+              {kLssIdentifyRevisionHigh, "Identify remote slave revision-number high"},
+              {kLssIdentifySerialLow, "Identify remote slave serial-number low"},
+              {kLssIdentifySerialHigh, "Identify remote slave serial-number high"},
+              {kLssIdentifyNonConfigured, "Identify non-configured remote slave"},
+              {kLssFastscan, "LSS fastscan"},
+              {kLssInquireVendor, "Inquire identity vendor-ID"},
+              {kLssInquireProduct, "Inquire identity product-code"},
+              {kLssInquireRevision, "Inquire identity revision-number"},
+              {kLssInquireSerial, "Inquire identity serial-number"},
+              {kLssInquireNodeId, "Inquire node-ID"}};
+    if (signal == "Mode")
+      return {{kLssModeWaiting, "Waiting"}, {kLssModeConfiguration, "Configuration"}};
+    if (signal == "NodeId") return {{kLssUnconfiguredNodeId, "Unconfigured"}};
+    if (signal == "TableSelector") return {{0, "CiA standard bit timing table"}};
+    if (signal == "TableIndex") return lss_table_index_values();
+    if (signal == "BitChecked") return {{kLssFastscanConfirm, "Reset scan, confirm presence"}};
+    if (signal == "LssSub" || signal == "LssNext") return lss_number_values();
+  }
+  if (message == "LssResponse") {
+    if (signal == "Command")
+      return {{kLssConfigureNodeId, "Configure node-ID result"},
+              {kLssConfigureBitTiming, "Configure bit timing parameters result"},
+              {kLssStoreConfiguration, "Store configuration result"},
+              {kLssSwitchSelectiveResponse, "Switch state selective response"},
+              {kLssIdentifySlave, "Identify slave"},
+              {kLssIdentifyNonConfiguredSlave, "Identify non-configured slave"},
+              {kLssInquireVendor, "Inquire identity vendor-ID"},
+              {kLssInquireProduct, "Inquire identity product-code"},
+              {kLssInquireRevision, "Inquire identity revision-number"},
+              {kLssInquireSerial, "Inquire identity serial-number"},
+              {kLssInquireNodeId, "Inquire node-ID"}};
+    if (signal == "NodeIdError")
+      return {{kLssOk, "OK"},
+              {kLssNodeIdOutOfRange, "Node-ID out of range"},
+              {kLssImplementationError, "Implementation specific error"}};
+    if (signal == "BitTimingError")
+      return {{kLssOk, "OK"},
+              {kLssBitTimingNotSupported, "Bit rate not supported"},
+              {kLssImplementationError, "Implementation specific error"}};
+    if (signal == "StoreError")
+      return {{kLssOk, "OK"},
+              {kLssStoreNotSupported, "Store configuration not supported"},
+              {kLssStoreAccessError, "Storage media access error"},
+              {kLssImplementationError, "Implementation specific error"}};
+    if (signal == "NodeId") return {{kLssUnconfiguredNodeId, "Unconfigured"}};
+  }
+  return {};
+}
+
 ValueTable fixed_values(std::string_view message, std::string_view signal) {
   if (message == "Tilt" && signal == "Status")
     return {{0, "OK"},
@@ -179,7 +392,7 @@ ValueTable fixed_values(std::string_view message, std::string_view signal) {
             {kEmcyDataSet, "Parameter store fault"},
             {kEmcyCommunication, "Communication"},
             {kEmcyCanOverrun, "CAN overrun"}};
-  return {};
+  return network_values(message, signal);
 }
 
 ValueTable all_object_values() {
@@ -339,10 +552,37 @@ void write_sdo(Writer& w, int node, bool request) {
   w.comments.push_back("CM_ SG_ " + std::to_string(id) + " AbortCode \"CiA 301 abort code\";");
 }
 
+// A message with fixed (possibly simply multiplexed) signals; network-wide ones ignore `node`.
+void write_fixed(Writer& w, const DbcMessage& m, int node) {
+  const std::uint32_t id = m.network ? m.base : m.base + static_cast<std::uint32_t>(node);
+  w.comments.push_back("CM_ BO_ " + std::to_string(id) + " \"" + quote(m.comment) + "\";");
+  w.line("BO_ " + std::to_string(id) + " " + std::string(m.name) + ": " + std::to_string(m.dlc) +
+         " " + (m.from_device ? "Inclino" : "Gateway"));
+  for (const DbcSignal& s : m.signals) {
+    const std::string mux = s.mux == kDbcMultiplexer ? std::string("M")
+                            : s.mux >= 0             ? "m" + std::to_string(s.mux)
+                                                     : std::string();
+    w.signal(id, std::string(s.name), mux, s.start_bit, s.size_bits, s.is_signed, s.divisor,
+             phys(s.raw_min, s.divisor), phys(s.raw_max, s.divisor), std::string(s.unit),
+             m.from_device ? "Gateway" : "Inclino");
+    w.comment(id, std::string(s.name), s.comment);
+    if (auto table = fixed_values(m.name, s.name); !table.empty())
+      w.values(id, std::string(s.name), table);
+  }
+  w.line("");
+  if (m.cycle_ms > 0)
+    w.attrs.push_back("BA_ \"GenMsgCycleTime\" BO_ " + std::to_string(id) + " " +
+                      std::to_string(m.cycle_ms) + ";");
+}
+
 }  // namespace
 
 std::vector<DbcMessage> dbc_messages() {
   return build_messages();
+}
+
+std::vector<DbcMessage> dbc_network_messages() {
+  return build_network_messages();
 }
 
 std::string dbc_signal_name(std::string_view od_name) {
@@ -392,28 +632,14 @@ std::string dbc_text(int node) {
                        "; do not edit.\";");
   w.comments.push_back("CM_ BU_ Inclino \"inclino inclinometer, node ID " + std::to_string(node) +
                        "\";");
-  w.comments.push_back("CM_ BU_ Gateway \"inclino-gateway, SDO client and monitor\";");
+  w.comments.push_back(
+      "CM_ BU_ Gateway \"inclino-gateway or another CANopen master: SDO client, NMT master, SYNC "
+      "producer, LSS master, monitor\";");
 
-  for (const DbcMessage& m : dbc_messages()) {
-    const std::uint32_t id = m.base + static_cast<std::uint32_t>(node);
-    w.comments.push_back("CM_ BO_ " + std::to_string(id) + " \"" + quote(m.comment) + "\";");
-    w.line("BO_ " + std::to_string(id) + " " + std::string(m.name) + ": " + std::to_string(m.dlc) +
-           " " + (m.from_device ? "Inclino" : "Gateway"));
-    for (const DbcSignal& s : m.signals) {
-      w.signal(id, std::string(s.name), "", s.start_bit, s.size_bits, s.is_signed, s.divisor,
-               phys(s.raw_min, s.divisor), phys(s.raw_max, s.divisor), std::string(s.unit),
-               m.from_device ? "Gateway" : "Inclino");
-      w.comment(id, std::string(s.name), s.comment);
-      if (auto table = fixed_values(m.name, s.name); !table.empty())
-        w.values(id, std::string(s.name), table);
-    }
-    w.line("");
-    if (m.cycle_ms > 0)
-      w.attrs.push_back("BA_ \"GenMsgCycleTime\" BO_ " + std::to_string(id) + " " +
-                        std::to_string(m.cycle_ms) + ";");
-  }
+  for (const DbcMessage& m : dbc_messages()) write_fixed(w, m, node);
   write_sdo(w, node, true);
   write_sdo(w, node, false);
+  for (const DbcMessage& m : dbc_network_messages()) write_fixed(w, m, node);
 
   w.line("");
   for (const auto& c : w.comments) w.line(c);

@@ -9,6 +9,11 @@ Usage: canmatrix_crosscheck.py DBC PROTOCOL_TOOL
    the C++ decoders give.
 3. canmatrix -> C++: frames encoded by canmatrix from physical values (the E2E CRC computed here,
    independently) decode in C++ to the same values.
+The network-wide messages (NMT 0x000, SYNC 0x080, LSS 0x7E5/0x7E4) are checked the same way, with
+the signal sets compared exactly. SYNC has DLC 1 in the DBC and DLC 0 on the bus when it carries
+no counter: canmatrix's Frame.decode() refuses any length but the DLC (DecodingFrameLength, checked
+here), so a 0-byte SYNC is decoded as truncated, keeping the signals wholly inside the received
+bytes (none), which is what cantools' decode_message(..., allow_truncated=True) does.
 Exit status 0 when everything matches; the mismatches are printed otherwise.
 """
 import contextlib
@@ -24,6 +29,17 @@ import canmatrix.formats
 
 NODE = 1
 failures = []
+# Network-wide messages: (COB-ID, DLC, transmitter); the same for every node.
+NETWORK = {
+    "Nmt": (0x000, 2, "Gateway"), "Sync": (0x080, 1, "Gateway"),
+    "LssRequest": (0x7E5, 8, "Gateway"), "LssResponse": (0x7E4, 8, "Inclino"),
+}
+# Messages whose frames may be shorter than the DBC's DLC (SYNC without counter).
+TRUNCATABLE = {"Sync"}
+# CiA 305 command specifiers written out from the standard's service list (not from the DBC).
+LSS_REQUESTS = {0x04, 0x11, 0x13, 0x15, 0x17, 0x40, 0x41, 0x42, 0x43, 0x46, 0x47, 0x48, 0x49,
+                0x4A, 0x4B, 0x4C, 0x51, 0x5A, 0x5B, 0x5C, 0x5D, 0x5E}
+LSS_RESPONSES = {0x11, 0x13, 0x17, 0x44, 0x4F, 0x50, 0x5A, 0x5B, 0x5C, 0x5D, 0x5E}
 
 
 def fail(text):
@@ -72,8 +88,39 @@ def check_structure(db):
         "Heartbeat": (0x700, 1, 1000), "Emcy": (0x080, 8, 0),
     }
     names = {f.name for f in db.frames}
-    if names != set(expected):
-        fail("messages %s != %s" % (sorted(names), sorted(expected)))
+    if names != set(expected) | set(NETWORK):
+        fail("messages %s != %s" % (sorted(names), sorted(set(expected) | set(NETWORK))))
+    for name, (ident, dlc, sender) in NETWORK.items():
+        f = db.frame_by_name(name)
+        if f is None:
+            continue
+        if f.arbitration_id.id != ident or f.arbitration_id.extended:
+            fail("%s id 0x%X" % (name, f.arbitration_id.id))
+        if f.size != dlc:
+            fail("%s dlc %d" % (name, f.size))
+        if f.transmitters != [sender]:
+            fail("%s transmitters %s" % (name, f.transmitters))
+        if f.cycle_time != 0 or not f.comment:
+            fail("%s cycle %d / comment %r" % (name, f.cycle_time, f.comment))
+    nmt = db.frame_by_name("Nmt")
+    if nmt is not None and nmt.signal_by_name("Command").values != {
+            0x01: "Start remote node", 0x02: "Stop remote node", 0x80: "Enter pre-operational",
+            0x81: "Reset node", 0x82: "Reset communication"}:
+        fail("Nmt.Command values %s" % nmt.signal_by_name("Command").values)
+    for name, commands in (("LssRequest", LSS_REQUESTS), ("LssResponse", LSS_RESPONSES)):
+        f = db.frame_by_name(name)
+        if f is None:
+            continue
+        if not f.is_multiplexed or f.is_complex_multiplexed:
+            fail("%s is not simply multiplexed" % name)
+        mux = f.signal_by_name("Command")
+        if mux is None or not mux.is_multiplexer or (mux.start_bit, mux.size) != (0, 8):
+            fail("%s has no byte-0 multiplexer Command" % name)
+        elif set(mux.values) != commands:
+            fail("%s commands %s" % (name, sorted(mux.values)))
+        for sig in f.signals:
+            if not sig.is_multiplexer and sig.mux_val not in commands:
+                fail("%s.%s under unknown command %s" % (name, sig.name, sig.mux_val))
     for name, (base, dlc, cycle) in expected.items():
         f = db.frame_by_name(name)
         if f is None:
@@ -121,9 +168,25 @@ def close(a, b):
     return abs(float(a) - float(b)) <= 1e-9 * max(1.0, abs(float(b)))
 
 
+def decode(frame, data):
+    """canmatrix's decode; a frame shorter than its DLC (only TRUNCATABLE messages) keeps the
+    signals wholly inside the received bytes, after checking that canmatrix refuses it."""
+    if len(data) == frame.size or frame.name not in TRUNCATABLE or len(data) > frame.size:
+        return frame.decode(data)
+    try:
+        frame.decode(data)
+        fail("canmatrix decoded %s of %d bytes (DLC %d)" % (frame.name, len(data), frame.size))
+    except canmatrix.canmatrix.DecodingFrameLength:
+        pass
+    decoded = frame.decode(bytes(data) + bytes(frame.size - len(data)))
+    return {k: v for k, v in decoded.items()
+            if v.signal.start_bit + v.signal.size <= 8 * len(data)}
+
+
 def cpp_to_canmatrix(db, tool):
     out = subprocess.run([tool, "samples"], check=True, capture_output=True, text=True).stdout
     count = 0
+    seen = {}
     for text in out.splitlines():
         sample = json.loads(text)
         ident, data = parse_line(sample["line"])
@@ -135,7 +198,13 @@ def cpp_to_canmatrix(db, tool):
         if frame is None or frame.name != sample["message"]:
             fail("no DBC message %s for %s" % (sample["message"], sample["line"]))
             continue
-        decoded = {k: v.phys_value for k, v in frame.decode(data).items()}
+        seen.setdefault(frame.name, set()).add(data[0] if data and frame.is_multiplexed
+                                               else len(data))
+        try:
+            decoded = {k: v.phys_value for k, v in decode(frame, data).items()}
+        except Exception as e:  # noqa: BLE001 - any canmatrix refusal is a failure
+            fail("canmatrix refused %s %s: %r" % (frame.name, sample["line"], e))
+            continue
         if set(decoded) != set(expected):
             fail("%s %s: canmatrix signals %s, C++ %s"
                  % (frame.name, sample["line"], sorted(decoded), sorted(expected)))
@@ -145,6 +214,12 @@ def cpp_to_canmatrix(db, tool):
                 fail("%s.%s %s: canmatrix %s, C++ %s"
                      % (frame.name, name, sample["line"], decoded[name], value))
         count += 1
+    # Every network-wide service appears among the C++ samples.
+    for name, want in (("LssRequest", LSS_REQUESTS), ("LssResponse", LSS_RESPONSES),
+                       ("Sync", {0, 1}), ("Nmt", {2})):
+        if seen.get(name, set()) != want:
+            fail("C++ samples of %s cover %s, not %s" % (name, sorted(seen.get(name, ())),
+                                                        sorted(want)))
     return count
 
 
@@ -217,7 +292,39 @@ def canmatrix_cases(db):
                                                 "AbortCode": 0x06090030}))
     cases.append(("SdoRequest", req, None, {"Command": 0x40, "UploadObject": 0x1017}))
     cases.append(("SdoResponse", rsp, None, {"Command": 0x60, "DownloadObject": 0x052400}))
+    cases += network_cases(db)
     return [(m, data if data is not None else encode(f, phys), phys, f) for m, f, data, phys in cases]
+
+
+def network_cases(db):
+    """NMT, SYNC and every LSS service, encoded by canmatrix from physical values within the
+    ranges the C++ parsers accept (CiA 301 / CiA 305)."""
+    cases = []
+    nmt = db.frame_by_name("Nmt")
+    for cs in (0x01, 0x02, 0x80, 0x81, 0x82):
+        for node in (0, 1, 99, 127):
+            cases.append(("Nmt", nmt, None, {"Command": cs, "NodeId": node}))
+    sync = db.frame_by_name("Sync")
+    for counter in (1, 2, 120, 240):
+        cases.append(("Sync", sync, None, {"SyncCounter": counter}))
+    # No counter: canmatrix's encoding cut to the bytes holding the given signals (none).
+    cases.append(("Sync", sync, encode(sync, {})[:0], {}))
+    # Per LSS field, values inside what the C++ parsers accept.
+    limits = {"Mode": (0, 1), "BitChecked": (0, 31), "LssSub": (0, 3), "LssNext": (0, 3)}
+    for name in ("LssRequest", "LssResponse"):
+        f = db.frame_by_name(name)
+        for cs in sorted(f.signal_by_name("Command").values):
+            sigs = [g for g in f.signals if not g.is_multiplexer and g.mux_val == cs]
+            for k in range(3):
+                phys = {"Command": cs}
+                for g in sigs:
+                    lo, hi = limits.get(g.name, (0, 2 ** g.size - 1))
+                    phys[g.name] = (lo, (lo + hi) // 3 + k, hi)[k]
+                cases.append((name, f, None, phys))
+            if cs == 0x51:
+                cases.append((name, f, None, {"Command": cs, "IdNumber": 0, "BitChecked": 0x80,
+                                              "LssSub": 0, "LssNext": 0}))
+    return cases
 
 
 def canmatrix_to_cpp(db, tool):
@@ -235,6 +342,9 @@ def canmatrix_to_cpp(db, tool):
         if "error" in got:
             fail("C++ refused %s %s: %s" % (message, data.hex(), got["error"]))
             continue
+        if message in NETWORK and set(got) != set(phys):
+            fail("%s %s: C++ signals %s, canmatrix %s" % (message, data.hex(), sorted(got),
+                                                          sorted(phys)))
         for name, value in phys.items():
             if name not in got:
                 fail("%s %s: C++ has no %s" % (message, data.hex(), name))

@@ -1,5 +1,6 @@
 // Test helper for the canmatrix cross-check (tests/protocol/canmatrix_crosscheck.py):
-//   protocol_tool samples        C++ encodes sample frames of every message; prints one JSON
+//   protocol_tool samples        C++ encodes sample frames of every message (per node and the
+//                                network-wide NMT, SYNC, LSS ones); prints one JSON
 //                                object a line: {"message", "line" (candump), "signals"}.
 //   protocol_tool decode         reads "Message candump-line" lines from stdin, decodes each with
 //                                the C++ codecs, prints {"message", "signals"} or {"error"}.
@@ -17,6 +18,8 @@
 #include "protocol/dbc_writer.hpp"
 #include "protocol/doc_tables.hpp"
 #include "protocol/frames.hpp"
+#include "protocol/lss.hpp"
+#include "protocol/nmt.hpp"
 #include "protocol/object_dictionary.hpp"
 #include "protocol/sdo.hpp"
 
@@ -37,10 +40,122 @@ int od_divisor(const OdEntry& e) {
   return 1;
 }
 
+// The LSS request fields of parse_lss_request's result under the DBC's names.
+json lss_request_signals(const LssRequest& r) {
+  json s = {{"Command", r.command}};
+  switch (r.command) {
+    case kLssSwitchStateGlobal:
+      s["Mode"] = r.mode;
+      break;
+    case kLssConfigureNodeId:
+      s["NodeId"] = r.node_id;
+      break;
+    case kLssConfigureBitTiming:
+      s["TableSelector"] = r.table_selector;
+      s["TableIndex"] = r.table_index;
+      break;
+    case kLssActivateBitTiming:
+      s["SwitchDelay"] = r.switch_delay_ms;
+      break;
+    case kLssSwitchSelectiveVendor:
+      s["SelectiveVendorId"] = r.number;
+      break;
+    case kLssSwitchSelectiveProduct:
+      s["SelectiveProductCode"] = r.number;
+      break;
+    case kLssSwitchSelectiveRevision:
+      s["SelectiveRevisionNumber"] = r.number;
+      break;
+    case kLssSwitchSelectiveSerial:
+      s["SelectiveSerialNumber"] = r.number;
+      break;
+    case kLssIdentifyVendor:
+      s["IdentifyVendorId"] = r.number;
+      break;
+    case kLssIdentifyProduct:
+      s["IdentifyProductCode"] = r.number;
+      break;
+    case kLssIdentifyRevisionLow:
+      s["IdentifyRevisionLow"] = r.number;
+      break;
+    case kLssIdentifyRevisionHigh:
+      s["IdentifyRevisionHigh"] = r.number;
+      break;
+    case kLssIdentifySerialLow:
+      s["IdentifySerialLow"] = r.number;
+      break;
+    case kLssIdentifySerialHigh:
+      s["IdentifySerialHigh"] = r.number;
+      break;
+    case kLssFastscan:
+      s["IdNumber"] = r.number;
+      s["BitChecked"] = r.bit_checked;
+      s["LssSub"] = r.lss_sub;
+      s["LssNext"] = r.lss_next;
+      break;
+    default:  // store configuration, identify non-configured, inquire: no data
+      break;
+  }
+  return s;
+}
+
+// The LSS reply fields of parse_lss_response's result under the DBC's names.
+json lss_response_signals(const LssResponse& r) {
+  json s = {{"Command", r.command}};
+  switch (r.command) {
+    case kLssConfigureNodeId:
+      s["NodeIdError"] = r.error;
+      s["NodeIdSpecError"] = r.spec_error;
+      break;
+    case kLssConfigureBitTiming:
+      s["BitTimingError"] = r.error;
+      s["BitTimingSpecError"] = r.spec_error;
+      break;
+    case kLssStoreConfiguration:
+      s["StoreError"] = r.error;
+      s["StoreSpecError"] = r.spec_error;
+      break;
+    case kLssInquireVendor:
+      s["VendorId"] = r.number;
+      break;
+    case kLssInquireProduct:
+      s["ProductCode"] = r.number;
+      break;
+    case kLssInquireRevision:
+      s["RevisionNumber"] = r.number;
+      break;
+    case kLssInquireSerial:
+      s["SerialNumber"] = r.number;
+      break;
+    case kLssInquireNodeId:
+      s["NodeId"] = r.node_id;
+      break;
+    default:  // 0x44, 0x4F, 0x50: no data
+      break;
+  }
+  return s;
+}
+
 // The C++ view of a frame as DBC signals; an "error" member when the C++ decoder refuses it.
 json signals_of(const std::string& message, const CanFrame& f) {
   json s = json::object();
-  if (message == "Tilt") {
+  if (message == "Nmt") {
+    auto n = parse_nmt(f);
+    if (!n) return json{{"error", to_string(n.error())}};
+    s = {{"Command", static_cast<int>(n->command)}, {"NodeId", n->node}};
+  } else if (message == "Sync") {
+    auto y = parse_sync(f);
+    if (!y) return json{{"error", to_string(y.error())}};
+    if (y->counter) s["SyncCounter"] = *y->counter;
+  } else if (message == "LssRequest") {
+    auto r = parse_lss_request(f);
+    if (!r) return json{{"error", to_string(r.error())}};
+    s = lss_request_signals(*r);
+  } else if (message == "LssResponse") {
+    auto r = parse_lss_response(f);
+    if (!r) return json{{"error", to_string(r.error())}};
+    s = lss_response_signals(*r);
+  } else if (message == "Tilt") {
     auto t = decode_tilt(kNode, f);
     if (!t) return json{{"error", to_string(t.error())}};
     s = {{"Pitch", t->pitch_deg},
@@ -131,6 +246,56 @@ void emit(const std::string& message, const CanFrame& f) {
   std::cout << j.dump() << "\n";
 }
 
+// NMT, SYNC and LSS frames from the codecs of protocol/nmt.hpp and protocol/lss.hpp.
+void network_samples() {
+  for (NmtCommand c : {NmtCommand::kStart, NmtCommand::kStop, NmtCommand::kEnterPreOperational,
+                       NmtCommand::kResetNode, NmtCommand::kResetCommunication})
+    for (std::uint8_t node : {0, 1, 42, 127}) emit("Nmt", encode_nmt(c, node));
+  emit("Sync", encode_sync(std::nullopt));
+  for (std::uint8_t c : {1, 2, 17, 239, 240}) emit("Sync", encode_sync(c));
+
+  const LssNumbers address{0x000001A2u, 0x494E434Cu, 0x00020001u, 0xFFFFFFFEu};
+  emit("LssRequest", encode_switch_state_global(kLssModeWaiting));
+  emit("LssRequest", encode_switch_state_global(kLssModeConfiguration));
+  for (const CanFrame& f : encode_switch_state_selective(address)) emit("LssRequest", f);
+  for (std::uint8_t id : {0, 1, 64, 127, 128, 255})
+    emit("LssRequest", encode_configure_node_id(id));
+  for (std::uint8_t index : {0, 4, 5, 8, 9, 200})
+    emit("LssRequest", encode_configure_bit_timing(0, index));
+  emit("LssRequest", encode_configure_bit_timing(1, 3));
+  for (std::uint16_t ms : {0, 1, 1000, 65535}) emit("LssRequest", encode_activate_bit_timing(ms));
+  emit("LssRequest", encode_store_configuration());
+  for (const CanFrame& f :
+       encode_identify_remote_slave(0x1A2, 0x494E434C, 0, 0xFFFF, 1, 0xFFFFFFFF))
+    emit("LssRequest", f);
+  for (LssCommand c : {kLssIdentifyNonConfigured, kLssInquireVendor, kLssInquireProduct,
+                       kLssInquireRevision, kLssInquireSerial, kLssInquireNodeId})
+    emit("LssRequest", encode_lss_command(c));
+  emit("LssRequest", encode_fastscan(0, kLssFastscanConfirm, 0, 0));
+  for (std::uint8_t bit : {0, 1, 16, 31})
+    for (std::uint8_t sub : {0, 3})
+      emit("LssRequest", encode_fastscan(0x80000000u >> bit, bit, sub,
+                                         static_cast<std::uint8_t>((sub + bit) % 4)));
+
+  for (LssCommand c :
+       {kLssSwitchSelectiveResponse, kLssIdentifySlave, kLssIdentifyNonConfiguredSlave})
+    emit("LssResponse", encode_lss_reply(c));
+  emit("LssResponse", encode_lss_result(kLssConfigureNodeId, kLssOk));
+  emit("LssResponse", encode_lss_result(kLssConfigureNodeId, kLssNodeIdOutOfRange));
+  emit("LssResponse", encode_lss_result(kLssConfigureNodeId, kLssImplementationError, 7));
+  emit("LssResponse", encode_lss_result(kLssConfigureBitTiming, kLssOk));
+  emit("LssResponse", encode_lss_result(kLssConfigureBitTiming, kLssBitTimingNotSupported));
+  emit("LssResponse", encode_lss_result(kLssConfigureBitTiming, kLssImplementationError, 255));
+  emit("LssResponse", encode_lss_result(kLssStoreConfiguration, kLssOk));
+  emit("LssResponse", encode_lss_result(kLssStoreConfiguration, kLssStoreNotSupported));
+  emit("LssResponse", encode_lss_result(kLssStoreConfiguration, kLssStoreAccessError));
+  emit("LssResponse", encode_lss_result(kLssStoreConfiguration, kLssImplementationError, 1));
+  for (std::size_t i = 0; i < address.size(); ++i)
+    emit("LssResponse",
+         encode_inquire_identity_reply(static_cast<LssCommand>(kLssInquireVendor + i), address[i]));
+  for (std::uint8_t id : {1, 127, 255}) emit("LssResponse", encode_inquire_node_id_reply(id));
+}
+
 void samples() {
   const std::vector<double> angles = {-180, -179.99, -90.005, -45.5,  -0.01, 0,   0.004, 0.005,
                                       0.01, 12.34,   89.995,  179.99, 180,   250, -1000};
@@ -158,6 +323,8 @@ void samples() {
     emit("Heartbeat", encode_heartbeat(kNode, s));
   for (std::uint16_t c : {0x0000, 0x5000, 0x6300, 0x8100, 0x8110, 0xFFFF})
     emit("Emcy", encode_emcy(kNode, {c, 0x81, {1, 2, 3, 4, 0xFF}}));
+
+  network_samples();
 
   for (const OdEntry& e : od_entries()) {
     const SdoAddress a{e.index, e.sub};

@@ -262,7 +262,8 @@ void Device::boot_locked(std::int64_t now_us) {
 void Device::reset_communication_locked(std::uint8_t node_id, std::int64_t now_us) {
   NodeState& s = state_;
   s.node_id = node_id;
-  s.nmt.set_node_id(node_id);
+  // NMT starts over with the node-ID and the 0x1F80 now in force.
+  s.nmt = Nmt(node_id, auto_start(s.config));
   const int node = service_node(node_id);
   s.emcy.set_node(node);
   s.pdo.set_node(node);

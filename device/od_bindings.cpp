@@ -49,7 +49,11 @@ P::Result<std::uint32_t> read_error_register(const OdCall& c, const P::OdEntry&)
   return c.state.emcy.error_register();
 }
 P::Result<std::uint32_t> read_error_history(const OdCall& c, const P::OdEntry& e) {
-  return c.state.emcy.read_history(e.sub);
+  const auto v = c.state.emcy.read_history(e.sub);
+  // An entry of the table that holds no error yet: "no data available" (0x08000024), as
+  // CANopenNode answers; the subindex itself exists.
+  if (!v && v.error() == Error::kNoSubindex && e.sub >= 1) return Error::kNoData;
+  return v;
 }
 P::Status write_error_count(const OdCall& c, const P::OdEntry& e, double, std::uint32_t data) {
   return c.state.emcy.write_history(e.sub, data);  // the table allows only 0: clears
@@ -80,6 +84,21 @@ template <std::size_t kTpdo>
 P::Status write_tpdo_cob_id(const OdCall& c, const P::OdEntry& e, double, std::uint32_t data) {
   if (auto s = check_cob_id(c, e, data); !s) return s;
   c.state.config.tpdo[kTpdo].enabled = (data & 0x80000000u) == 0;
+  return P::Ok{};
+}
+// Inhibit time and SYNC start may change only while the TPDO is not valid (CiA 301 §7.5.2.35).
+template <std::size_t kTpdo>
+P::Status write_inhibit(const OdCall& c, const P::OdEntry&, double v, std::uint32_t) {
+  TpdoConfig& t = c.state.config.tpdo[kTpdo];
+  if (t.enabled && static_cast<std::uint16_t>(v) != t.inhibit_100us) return Error::kDeviceState;
+  t.inhibit_100us = static_cast<std::uint16_t>(v);
+  return P::Ok{};
+}
+template <std::size_t kTpdo>
+P::Status write_sync_start(const OdCall& c, const P::OdEntry&, double v, std::uint32_t) {
+  TpdoConfig& t = c.state.config.tpdo[kTpdo];
+  if (t.enabled && static_cast<std::uint8_t>(v) != t.sync_start) return Error::kDeviceState;
+  t.sync_start = static_cast<std::uint8_t>(v);
   return P::Ok{};
 }
 template <std::size_t kTpdo>
@@ -348,9 +367,11 @@ void tpdo_bindings(std::vector<OdBinding>& t, std::string_view name, std::string
   t.push_back(hook(i, 1, read_tpdo_cob_id<kTpdo>, write_tpdo_cob_id<kTpdo>));
   t.push_back(checked(i, 2, INCLINO_FIELD(tpdo[kTpdo].transmission_type),
                       write_transmission_type<kTpdo>, type_key));
-  t.push_back(field(i, 3, INCLINO_FIELD(tpdo[kTpdo].inhibit_100us), inhibit_key));
+  t.push_back(
+      checked(i, 3, INCLINO_FIELD(tpdo[kTpdo].inhibit_100us), write_inhibit<kTpdo>, inhibit_key));
   t.push_back(field(i, 5, INCLINO_FIELD(tpdo[kTpdo].event_timer_ms), period_key));
-  t.push_back(field(i, 6, INCLINO_FIELD(tpdo[kTpdo].sync_start), sync_key));
+  t.push_back(
+      checked(i, 6, INCLINO_FIELD(tpdo[kTpdo].sync_start), write_sync_start<kTpdo>, sync_key));
   (void)name;
 }
 

@@ -58,6 +58,8 @@ std::uint32_t sdo_abort_code(Error error) {
       return 0x05030000;
     case Error::kOutOfMemory:
       return 0x05040005;
+    case Error::kNoData:
+      return 0x08000024;
   }
   return 0x08000000;
 }
@@ -147,6 +149,8 @@ const char* to_string(Error error) {
       return "toggle bit not alternated";
     case Error::kOutOfMemory:
       return "out of memory";
+    case Error::kNoData:
+      return "no data available";
   }
   return "unknown error";
 }

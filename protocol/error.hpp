@@ -40,6 +40,7 @@ namespace inclino::protocol {
 //  kGeneral           anything else                                0x08000000   04
 //  kToggleBit         SDO segment toggle bit not alternated        0x05030000   04
 //  kOutOfMemory       SDO transfer longer than the buffer          0x05040005   04
+//  kNoData            the entry exists but holds nothing yet       0x08000024   04
 //
 // "(ignored)": a server does not answer such frames (it counts them in 0x2500:1).
 // kGeneral is not the last value: kLastError is (loops over every Error run to it).
@@ -72,10 +73,11 @@ enum class Error : std::uint8_t {
   kGeneral,
   kToggleBit,
   kOutOfMemory,
+  kNoData,
 };
 
 // The last Error value (a loop over every Error runs from 0 to it).
-inline constexpr Error kLastError = Error::kOutOfMemory;
+inline constexpr Error kLastError = Error::kNoData;
 
 // Modbus exception codes (Modbus Application Protocol v1.1b3 §7).
 enum class ModbusException : std::uint8_t {

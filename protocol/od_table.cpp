@@ -20,8 +20,9 @@ constexpr std::array kEntries = std::to_array<OdEntry>({
      false,
      "Error register (CiA 301), copied into every EMCY: bit 0 generic (any error), bit 4 "
      "communication, bit 5 device profile (sensor), bit 7 manufacturer (parameter store)"},
-    {0x1003, 0, "error_count", DT::kUnsigned8, AC::kRw, "", 0, 0, 0, false, false, false, false,
-     "Pre-defined error field: number of errors in the history (0..8); write 0 to clear it"},
+    {0x1003, 0, "error_count", DT::kUnsigned8, AC::kRw, "", 0, 255, 0, false, false, false, false,
+     "Pre-defined error field: number of errors in the history (0..8); write 0 to clear it, "
+     "another value aborts 0x06090030"},
     {0x1003, 1, "error_history_1", DT::kUnsigned32, AC::kRo, "", 0, kU32Max, 0, false, false, false,
      false,
      "Error 1, newest first: bits 0-15 the EMCY error code, bits 16-31 additional information"},

@@ -19,8 +19,8 @@
 //   LSS            0x7E5 -> 0x7E4    04 switch global, 11 node-ID, 17 store, 51 fastscan, 5E
 //   inquire
 //
-// Tests marked `// BUG:` fail on purpose: they show where the device departs from the standard
-// (the fix is proposed in the comment).
+// Tests marked `// Was a bug:` failed when they were written; their comment says what the device
+// did and what CiA 301/302 asks (the device now does it).
 //
 // Sources: CiA 301 v4.2 §7.2.4.3 (SDO), §7.2.5 (SYNC), §7.2.7 and §7.5.2.5 (EMCY, 0x1003 "values
 // greater than 0 must not be written ... abort 0609 0030h", as quoted in the Bürkert 8717 manual),
@@ -453,7 +453,7 @@ TEST_F(DeviceServices, ResetCommunicationWithStartup4ReturnsToPreOperational) {
   EXPECT_EQ(count(run(50'000), 0x181), 0u);
 }
 
-// BUG: device/nmt.hpp's Nmt keeps the auto_start it was built with (NodeState's constructor,
+// Was a bug: device/nmt.hpp's Nmt keeps the auto_start it was built with (NodeState's constructor,
 // from setup.config.nmt_startup); device/device.cpp reset_communication_locked() (line 262) only
 // calls s.nmt.set_node_id(), so a 0x1F80 written (and stored) over SDO never takes effect: after
 // the reset the node enters operational although 0x1F80 bit 2 = 1 (CiA 302-2: wait in
@@ -470,7 +470,7 @@ TEST_F(DeviceServices, ResetCommunicationAppliesAStored0x1F80) {
   EXPECT_EQ(count(run(50'000), 0x181), 0u);
 }
 
-// BUG: the same cause as above for NMT reset node: the store is reloaded (0x1F80 reads 4) but the
+// Was a bug: the same cause as above for NMT reset node: the store is reloaded (0x1F80 reads 4) but the
 // Nmt still auto-starts. The same fix covers it (reset node ends in reset_communication_locked).
 TEST_F(DeviceServices, ResetNodeAppliesAStored0x1F80) {
   boot();
@@ -701,7 +701,7 @@ TEST_F(DeviceServices, TransmissionTypeReservedAndRtrValuesAbort) {
   EXPECT_EQ(count(run(100'000), 0x181), 10u);  // 255 is event-driven like 254
 }
 
-// BUG: CiA 301 §7.5.2.35 says the inhibit time (sub 3) and the SYNC start value (sub 6) shall not
+// Was a bug: CiA 301 §7.5.2.35 says the inhibit time (sub 3) and the SYNC start value (sub 6) shall not
 // be changed while the PDO exists (sub 1 bit 31 = 0); CANopenNode's OD_write_18xx answers
 // ODR_INVALID_VALUE (0x06090030), device/pdo_publisher.hpp's check_change() documents kDeviceState
 // (0x08000022). device/od_bindings.cpp tpdo_bindings() (lines 351, 353) binds sub 3 and sub 6 as
@@ -809,7 +809,7 @@ TEST_F(DeviceServices, ErrorHistoryClearsWithZero) {
   EXPECT_EQ(count(run(20'000), 0x081), 0u);  // clearing the history sends nothing
 }
 
-// BUG: CiA 301 §7.5.2.5 (0x1003): "Values greater than 0 must not be written. This results in an
+// Was a bug: CiA 301 §7.5.2.5 (0x1003): "Values greater than 0 must not be written. This results in an
 // abort message (error code 0609 0030h)"; CANopenNode's OD_write_1003 answers ODR_INVALID_VALUE
 // (0x06090030). protocol/od_table.cpp gives 0x1003:0 the range 0..0, so protocol::check_write()
 // answers kTooHigh (0x06090031) before the binding's write_error_count (device/od_bindings.cpp) and
@@ -1039,7 +1039,7 @@ TEST_F(DeviceServices, EveryReadableEntryAnswersAnUpload) {
   EXPECT_TRUE(failures.empty()) << failures;
 }
 
-// BUG: od_table.cpp declares 0x1003:1..8 (and the EDS lists them), but Emcy::read_history
+// Was a bug: od_table.cpp declares 0x1003:1..8 (and the EDS lists them), but Emcy::read_history
 // (device/emcy.cpp line 88, `if (sub > history_.size()) return P::Error::kNoSubindex;`) answers
 // 0x06090011 "sub-index does not exist" for every entry beyond the present count, so a master that
 // reads the whole EDS gets "does not exist" for objects the EDS says exist. CANopenNode v4

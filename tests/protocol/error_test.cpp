@@ -18,10 +18,13 @@ TEST(ProtoErrors, SegmentedTransferCodes) {
   EXPECT_EQ(std::string(to_string(Error::kOutOfMemory)), "out of memory");
   EXPECT_EQ(modbus_exception(Error::kToggleBit), ModbusException::kServerFailure);
   EXPECT_EQ(modbus_exception(Error::kOutOfMemory), ModbusException::kServerFailure);
+  // CiA 301: 0x08000024 "no data available" (an empty 0x1003 entry).
+  EXPECT_EQ(sdo_abort_code(Error::kNoData), 0x08000024u);
+  EXPECT_EQ(std::string(to_string(Error::kNoData)), "no data available");
 }
 
 TEST(ProtoErrors, EveryErrorUpToTheLastHasANameAndAKnownCode) {
-  EXPECT_EQ(kLastError, Error::kOutOfMemory);
+  EXPECT_EQ(kLastError, Error::kNoData);
   for (int i = 0; i <= static_cast<int>(kLastError); ++i) {
     const auto e = static_cast<Error>(i);
     EXPECT_STRNE(to_string(e), "unknown error") << i;

@@ -7,7 +7,13 @@ INCLINO_PACKAGES=(
   can-utils socat mbpoll iproute2 kmod cpio
   python3-can python3-canmatrix python3-pymodbus
   qemu-system-x86 busybox-static
+  make python3 # node-gyp builds node-crc, the native addon of npm canopen (the CANopen master tests)
 )
+# node and npm for the node-canopen master tests: Debian's packages (node 18, npm 9), only where this
+# machine has none (a preinstalled node, e.g. NodeSource's, stays); libnode-dev gives node-gyp the
+# headers of Debian's node (/usr/include/nodejs), so nothing is downloaded from nodejs.org.
+command -v node >/dev/null 2>&1 || INCLINO_PACKAGES+=(nodejs libnode-dev)
+command -v npm >/dev/null 2>&1 || INCLINO_PACKAGES+=(npm)
 
 ensure_packages() {
   local missing=() p
@@ -50,4 +56,31 @@ configure_build() {
     [ -f "$dir/build.ninja" ] && return 0
   fi
   cmake -S . -B "$dir" -G Ninja "$@"
+}
+
+# ensure_npm_canopen DIR: npm canopen (tests/device_vcan/canopen/package.json, every version pinned by
+# its package-lock.json) installed with `npm ci` into DIR/node_modules, on this machine: the vcan VM
+# mounts it read-only and never runs npm. The allowScripts field of package.json lets npm 11 build
+# node-crc's addon (npm 9 ignores the field and runs install scripts anyway). Done again only when
+# the package files changed or canopen does not load; returns 1 (with what failed) otherwise.
+ensure_npm_canopen() {
+  local dir=$1 src
+  src="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/tests/device_vcan/canopen"
+  # node-canopen's calculateCrc is CRC-16/XMODEM in node-crc's addon: 0x31C3 for "123456789".
+  local check="const c = require('canopen'); const v = c.calculateCrc(Buffer.from('123456789'));
+if (v !== 0x31c3) { console.error('canopen loads but its CRC gives 0x' + v.toString(16)); process.exit(1); }"
+  if cmp -s "$src/package.json" "$dir/package.json" && cmp -s "$src/package-lock.json" "$dir/package-lock.json" &&
+    (cd "$dir" && node -e "$check") >/dev/null 2>&1; then
+    return 0
+  fi
+  echo "== npm ci: canopen for the CANopen master tests, into $dir"
+  mkdir -p "$dir" && cp "$src/package.json" "$src/package-lock.json" "$dir/" || return 1
+  if ! (cd "$dir" && npm ci --no-audit --no-fund); then
+    echo "npm ci in $dir failed (node-crc needs g++, make, python3 and node's headers)" >&2
+    return 1
+  fi
+  if ! (cd "$dir" && node -e "$check"); then
+    echo "npm ci in $dir finished, but require('canopen') or its CRC (node-crc's addon) fails" >&2
+    return 1
+  fi
 }

@@ -1,9 +1,26 @@
 // The one small CAN interface the device and the gateway talk through (as ArduPilot's
 // AP_HAL::CANIface): send a frame, receive one with a timeout. Implementations: SocketCan
 // (kernel SocketCAN, bus/socketcan.hpp) and MemoryBus (in-process, bus/memory_bus.hpp).
+//
+// Bus events (opt-in with report_events): what the CAN controller and the kernel say about the
+// bus, for a CiA 301 node's EMCY and error register (CiA 301 table 21 "emergency error codes";
+// bit 4 "communication error" of 0x1001). The mapping is the device's job; the bus layer only
+// reports. Suggested mapping:
+//
+//   BusEventKind        cause (Linux, bus/socketcan.cpp)               CiA 301 EMCY
+//   kRxOverrun          socket queue drops (SO_RXQ_OVFL grew) or       0x8110 CAN overrun
+//                       CAN_ERR_CRTL_RX_OVERFLOW from the controller
+//   kErrorPassive       CAN_ERR_CRTL_RX_PASSIVE / _TX_PASSIVE          0x8120 error passive
+//   kErrorActive        back below 128 (CAN_ERR_CRTL_ACTIVE or a       0x0000 error reset of
+//                       warning-only state after error passive)        0x8120
+//   kBusOff             CAN_ERR_BUSOFF                                 (cannot send; remember)
+//   kBusOffRecovered    CAN_ERR_RESTARTED, or any state after bus off  0x8140 recovered
+//
+// Error message frames (CAN_ERR_FLAG) are never returned by receive() as frames.
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,6 +37,26 @@ enum class BusStatus {
   kTimeout,  // nothing arrived within the timeout
   kClosed,   // the interface (or the in-memory bus) is gone
   kIo,       // the kernel refused (ENOBUFS, ENETDOWN, ...); errno text in last_error()
+  kEvent,    // no frame: bus events arrived first; take them with take_event(). Only returned
+             // after report_events(true).
+};
+
+// What happened on the bus or in the controller (see the table at the top of this file).
+enum class BusEventKind : std::uint8_t {
+  kRxOverrun,        // received frames were lost; lost_frames says how many when known
+  kErrorPassive,     // the controller entered error passive (an error counter above 127)
+  kErrorActive,      // the controller left error passive: both counters below 128 again
+  kBusOff,           // the controller is bus off: nothing can be sent until it recovers
+  kBusOffRecovered,  // the controller left bus off; it is error active again
+};
+
+struct BusEvent {
+  BusEventKind kind = BusEventKind::kRxOverrun;
+  // kRxOverrun: frames the kernel dropped since the previous report; 0 when the controller
+  // only says that its FIFO overflowed (count unknown). 0 for the other kinds.
+  std::uint32_t lost_frames = 0;
+  std::int64_t time_us = 0;  // when it was noticed, microseconds since the Unix epoch
+  friend bool operator==(const BusEvent&, const BusEvent&) = default;
 };
 
 // One acceptance filter: a frame passes when (frame.id & mask) == (id & mask).
@@ -38,7 +75,9 @@ class CanIface {
   virtual ~CanIface() = default;
   // Sends one frame; kIo when the interface refuses it.
   virtual BusStatus send(const CanFrame& frame) = 0;
-  // Waits up to timeout_ms (0: poll, negative: forever) for one frame that passes the filters.
+  // Waits up to timeout_ms (0: poll, negative: forever) for one frame that passes the filters;
+  // kEvent when bus events came first (out untouched). Events can also come along with a frame
+  // (kOk): after every receive(), whatever it returned, drain take_event().
   virtual BusStatus receive(RxFrame& out, int timeout_ms) = 0;
   // Replaces the acceptance filters; an empty list accepts every frame.
   virtual BusStatus set_filters(const std::vector<CanFilter>& filters) = 0;
@@ -46,9 +85,18 @@ class CanIface {
   virtual std::string name() const = 0;
   // The last error's text, for logs.
   virtual std::string last_error() const = 0;
+  // Starts (true) or stops reporting bus events; off when opened. Default: no events.
+  virtual BusStatus report_events(bool on) {
+    (void)on;
+    return BusStatus::kOk;
+  }
+  // The oldest bus event not taken yet, or nothing. Default: never any.
+  virtual std::optional<BusEvent> take_event() { return std::nullopt; }
 };
 
 // Human-readable status name.
 const char* to_string(BusStatus status);
+// Human-readable event name ("rx overrun", "error passive", ...).
+const char* to_string(BusEventKind kind);
 
 }  // namespace inclino::bus

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <variant>
 
 namespace inclino::bus {
 
@@ -14,9 +15,8 @@ std::int64_t now_us() {
 
 bool passes(const std::vector<CanFilter>& filters, const CanFrame& frame) {
   if (filters.empty()) return true;
-  return std::any_of(filters.begin(), filters.end(), [&](const CanFilter& f) {
-    return (frame.id & f.mask) == (f.id & f.mask);
-  });
+  return std::any_of(filters.begin(), filters.end(),
+                     [&](const CanFilter& f) { return (frame.id & f.mask) == (f.id & f.mask); });
 }
 }  // namespace
 
@@ -43,8 +43,13 @@ class MemoryBus::Endpoint final : public CanIface {
       return BusStatus::kTimeout;
     }
     if (queue_.empty()) return BusStatus::kClosed;
-    out = queue_.front();
+    auto item = std::move(queue_.front());
     queue_.pop_front();
+    if (auto* event = std::get_if<BusEvent>(&item)) {
+      events_.push_back(*event);
+      return BusStatus::kEvent;
+    }
+    out = std::get<RxFrame>(item);
     return BusStatus::kOk;
   }
 
@@ -57,15 +62,43 @@ class MemoryBus::Endpoint final : public CanIface {
   std::string name() const override { return "mem"; }
   std::string last_error() const override { return {}; }
 
+  BusStatus report_events(bool on) override {
+    std::lock_guard lock(bus_.mutex_);
+    events_on_ = on;
+    if (!on) {
+      events_.clear();
+      std::erase_if(queue_, [](const Item& i) { return std::holds_alternative<BusEvent>(i); });
+    }
+    return BusStatus::kOk;
+  }
+
+  std::optional<BusEvent> take_event() override {
+    std::lock_guard lock(bus_.mutex_);
+    if (events_.empty()) return std::nullopt;
+    BusEvent e = events_.front();
+    events_.pop_front();
+    return e;
+  }
+
   // Called with the bus mutex held.
   void push(const CanFrame& frame, std::int64_t time_us) {
     if (passes(filters_, frame)) queue_.push_back(RxFrame{frame, time_us});
   }
 
+  // Called with the bus mutex held; false when this endpoint does not report events.
+  bool push_event(const BusEvent& event) {
+    if (!events_on_) return false;
+    queue_.push_back(event);
+    return true;
+  }
+
  private:
+  using Item = std::variant<RxFrame, BusEvent>;
   MemoryBus& bus_;
   std::vector<CanFilter> filters_;
-  std::deque<RxFrame> queue_;
+  std::deque<Item> queue_;  // frames and events in the order they arrived
+  bool events_on_ = false;
+  std::deque<BusEvent> events_;  // reached by receive(), not taken yet
 };
 
 std::unique_ptr<CanIface> MemoryBus::open() {
@@ -97,6 +130,19 @@ void MemoryBus::deliver(const Endpoint* from, const CanFrame& frame) {
     ++frames_;
   }
   cv_.notify_all();
+}
+
+std::size_t MemoryBus::inject_event(const BusEvent& event) {
+  std::size_t reached = 0;
+  {
+    std::lock_guard lock(mutex_);
+    BusEvent e = event;
+    if (e.time_us == 0) e.time_us = now_us();
+    for (auto* endpoint : endpoints_)
+      if (endpoint->push_event(e)) ++reached;
+  }
+  cv_.notify_all();
+  return reached;
 }
 
 void MemoryBus::detach(Endpoint* endpoint) {

@@ -1,9 +1,13 @@
 // An in-process CAN bus for fast unit tests: every frame sent by one endpoint is delivered to
 // every other endpoint whose filters pass it, as on a real bus (no echo to the sender).
+// Bus events (can_iface.hpp) are injected by the test with inject_event(); each endpoint that
+// reports events gets them in order with its frames, as SocketCan does: receive() returns
+// kEvent when it reaches one, then take_event() hands it over.
 // Thread-safe; never a substitute for the vcan tests.
 #pragma once
 
 #include <condition_variable>
+#include <cstddef>
 #include <deque>
 #include <memory>
 #include <mutex>
@@ -24,6 +28,9 @@ class MemoryBus {
   void close();
   // Frames carried so far.
   std::uint64_t frames_sent() const;
+  // Queues `event` on every endpoint that reports events (report_events(true)), after the
+  // frames already queued there; a time_us of 0 becomes now. Returns how many endpoints got it.
+  std::size_t inject_event(const BusEvent& event);
 
  private:
   class Endpoint;

@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cstdio>
+#include <vector>
 
 #include "protocol/dbc_writer.hpp"
 #include "protocol/error.hpp"
@@ -101,12 +102,19 @@ std::string markdown_signal_table() {
   std::string out =
       "| message | ID | DLC | cycle | signal | bits | type | scale | range | unit | comment |\n"
       "|---|---|---|---|---|---|---|---|---|---|---|\n";
-  for (const DbcMessage& m : dbc_messages()) {
+  std::vector<DbcMessage> messages = dbc_messages();
+  for (const DbcMessage& m : dbc_network_messages()) messages.push_back(m);
+  for (const DbcMessage& m : messages) {
+    // Network-wide messages (NMT, SYNC, LSS) have one ID; the node's own ones are base + n.
+    const std::string id = m.network ? hex(m.base, 3) : hex(m.base, 3) + "+n";
     for (const DbcSignal& s : m.signals) {
       const double scale = 1.0 / s.divisor;
-      out += "| " + std::string(m.name) + " | " + hex(m.base, 3) + "+n | " + std::to_string(m.dlc) +
+      const std::string name =
+          s.mux >= 0 ? std::string(s.name) + " (" + hex(static_cast<std::uint32_t>(s.mux), 2) + ")"
+                     : std::string(s.name);
+      out += "| " + std::string(m.name) + " | " + id + " | " + std::to_string(m.dlc) +
              " | " + (m.cycle_ms ? std::to_string(m.cycle_ms) + " ms" : std::string("event")) +
-             " | " + std::string(s.name) + " | " + std::to_string(s.start_bit) + "–" +
+             " | " + name + " | " + std::to_string(s.start_bit) + "–" +
              std::to_string(s.start_bit + s.size_bits - 1) + " | " +
              (s.is_signed ? "int" : "uint") + std::to_string(s.size_bits) + " | " + num(scale) +
              " | " + num(static_cast<double>(s.raw_min) / s.divisor) + " .. " +

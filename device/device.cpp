@@ -369,6 +369,46 @@ void Device::poll_can(std::int64_t now_us) {
   const auto result = sdo_.poll(now_us);
   if (result.aborted) counters_.sdo_aborts++;
   if (result.reply) send(*result.reply);
+  std::lock_guard lock(mutex_);
+  if (overrun_until_us_ && now_us >= *overrun_until_us_) {
+    overrun_until_us_.reset();
+    state_.emcy.clear(emcy_code::kCanOverrun);
+  }
+}
+
+void Device::on_bus_event(const bus::BusEvent& event, std::int64_t now_us) {
+  // An overrun is an instant, not a state: 0x8110 is raised and cleared again after a second
+  // without another one. Error passive and bus off last until the controller says otherwise;
+  // the EMCY raised at bus off goes out once frames can be sent again (CiA 301 0x8140).
+  constexpr std::int64_t kOverrunHoldUs = 1'000'000;
+  std::lock_guard lock(mutex_);
+  Emcy& emcy = state_.emcy;
+  switch (event.kind) {
+    case bus::BusEventKind::kRxOverrun:
+      emcy.raise(emcy_code::kCanOverrun, kErrRegCommunication);
+      overrun_until_us_ = now_us + kOverrunHoldUs;
+      log("CAN receive overrun" + (event.lost_frames ? ": " + std::to_string(event.lost_frames) +
+                                                          " frames lost"
+                                                    : std::string()));
+      break;
+    case bus::BusEventKind::kErrorPassive:
+      emcy.raise(emcy_code::kErrorPassive, kErrRegCommunication);
+      log("CAN controller error passive");
+      break;
+    case bus::BusEventKind::kErrorActive:
+      emcy.clear(emcy_code::kErrorPassive);
+      log("CAN controller error active again");
+      break;
+    case bus::BusEventKind::kBusOff:
+      emcy.raise(emcy_code::kBusOffRecovered, kErrRegCommunication);
+      log("CAN controller bus off");
+      break;
+    case bus::BusEventKind::kBusOffRecovered:
+      emcy.clear(emcy_code::kErrorPassive);
+      emcy.clear(emcy_code::kBusOffRecovered);
+      log("CAN controller recovered from bus off");
+      break;
+  }
 }
 
 // --- the object dictionary ---------------------------------------------------------------------
@@ -558,6 +598,8 @@ void Device::run(const std::atomic<bool>& stop) {
   std::thread can_thread;
   if (can_ != nullptr) {
     update_filters();
+    if (can_->report_events(true) != bus::BusStatus::kOk)
+      log("CAN: controller error reporting unavailable: " + can_->last_error());
     can_thread = std::thread([&] {
       bus::RxFrame rx;
       while (!stop) {
@@ -566,10 +608,11 @@ void Device::run(const std::atomic<bool>& stop) {
         const std::int64_t now = monotonic_now_us();
         if (s == bus::BusStatus::kOk) {
           on_frame(rx.frame, now);
-        } else if (s != bus::BusStatus::kTimeout) {
+        } else if (s != bus::BusStatus::kTimeout && s != bus::BusStatus::kEvent) {
           log("CAN receive failed: " + can_->last_error());
           std::this_thread::sleep_for(std::chrono::milliseconds(100));
         }
+        while (auto event = can_->take_event()) on_bus_event(*event, now);
         poll_can(now);
         update_filters();
       }

@@ -66,8 +66,11 @@ class Device : private SdoTarget, private LssTarget {
   void step(std::int64_t now_us);
   // Handles one received frame (the CAN thread's body).
   void on_frame(const bus::CanFrame& frame, std::int64_t now_us);
-  // The CAN thread's timers (SDO timeout) at now_us.
+  // The CAN thread's timers (SDO timeout, the end of a CAN overrun) at now_us.
   void poll_can(std::int64_t now_us);
+  // A CAN controller or receive-queue event (the CAN thread's, after each receive): EMCY
+  // 0x8110 overrun, 0x8120 error passive, 0x8140 bus off (sent once the bus recovers).
+  void on_bus_event(const bus::BusEvent& event, std::int64_t now_us);
 
   // Reads the entry's value as it goes on the wire (little-endian bytes in a uint32).
   protocol::Result<std::uint32_t> read_entry(const protocol::OdEntry& entry, std::int64_t now_us,
@@ -140,6 +143,7 @@ class Device : private SdoTarget, private LssTarget {
   bool booted_ = false;
   bool filters_stale_ = true;  // the node-ID or SYNC COB-ID changed: the CAN thread refilters
   std::int64_t last_sdo_us_ = 0;
+  std::optional<std::int64_t> overrun_until_us_;  // 0x8110 stays active until then
   std::string sensor_error_;
 
   // Owned by the CAN thread only (no lock).

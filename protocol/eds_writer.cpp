@@ -40,7 +40,8 @@ std::string value_text(const OdEntry& e, double v) {
   }
 }
 
-void write_var(std::string& out, const std::string& section, const OdEntry& e) {
+void write_var(std::string& out, const std::string& section, const OdEntry& e, int node) {
+  const auto node_id = static_cast<std::uint32_t>(node);
   out += "[" + section + "]\n";
   out += "ParameterName=" + std::string(e.name) + "\n";
   out += "ObjectType=0x7\n";
@@ -49,7 +50,9 @@ void write_var(std::string& out, const std::string& section, const OdEntry& e) {
   if (e.type == DataType::kVisibleString)
     out += "DefaultValue=" + std::string(e.text) + "\n";
   else if (e.node_relative)
-    out += "DefaultValue=$NODEID+" + hex(static_cast<std::uint32_t>(e.default_value), 3) + "\n";
+    // The value for this node, not "$NODEID+0x180": some masters (node-canopen 6) do not
+    // evaluate $NODEID and would read 0, i.e. no PDO. The EDS is written for one node anyway.
+    out += "DefaultValue=" + hex(static_cast<std::uint32_t>(e.default_value) + node_id, 8) + "\n";
   else
     out += "DefaultValue=" + value_text(e, e.default_value) + "\n";
   out += std::string("PDOMapping=") + (e.pdo_mapped ? "1" : "0") + "\n";
@@ -144,7 +147,7 @@ std::string eds_text(int node) {
   for (const OdObject& o : od_objects()) {
     if (!o.record) {
       const OdEntry* e = *find_entry(o.index, 0);
-      write_var(out, section_name(o.index), *e);
+      write_var(out, section_name(o.index), *e, node);
       continue;
     }
     int subs = 0;
@@ -161,7 +164,7 @@ std::string eds_text(int node) {
       if (e.index != o.index) continue;
       char sub[8];
       std::snprintf(sub, sizeof sub, "sub%X", e.sub);
-      write_var(out, section_name(o.index) + sub, e);
+      write_var(out, section_name(o.index) + sub, e, node);
     }
   }
   return out;

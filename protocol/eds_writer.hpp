@@ -5,7 +5,8 @@
 
 namespace inclino::protocol {
 
-// The EDS text for `node` (1..127): COB-IDs as $NODEID+base, the node in [DeviceComissioning].
+// The EDS text for `node` (1..127): node-relative values (COB-IDs) as that node's numbers, the node
+// in [DeviceComissioning].
 // Deterministic (no dates from a clock): the same input gives the same bytes.
 std::string eds_text(int node);
 

@@ -39,7 +39,7 @@ struct OdEntry {
   double default_value;  // factory default (for ro entries: the typical value)
   bool needs_unlock;     // writes need the security unlock of 0x2300
   bool stored;           // saved by 0x1010:1 and reloaded at start
-  bool node_relative;    // default_value is added to the node ID ($NODEID in the EDS)
+  bool node_relative;    // default_value is added to the node ID
   bool pdo_mapped;       // the value is also carried by a TPDO
   std::string_view description;
   std::string_view text = {};  // VISIBLE_STRING entries: the value

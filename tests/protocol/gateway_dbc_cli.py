@@ -45,6 +45,8 @@ for line in ("BO_ 389 Tilt: 8 Inclino", "BO_ 645 Accel: 8 Inclino", "BO_ 901 Raw
     expect(line in dbc5, "node 5 DBC lacks %r" % line)
 expect(run("dbc").stdout == run("dbc", "--node", "1").stdout, "default node is 1")
 eds7 = run("eds", "--node", "7").stdout
-expect("NodeID=0x07" in eds7 and "DefaultValue=$NODEID+0x180" in eds7, "node 7 EDS")
+# Node-relative values are that node's numbers: 0x1800:1 = 0x180 + 7.
+expect("NodeID=0x07" in eds7 and "[1800sub1]" in eds7 and
+       "DefaultValue=0x00000187" in eds7.split("[1800sub1]")[1].split("[")[0], "node 7 EDS")
 print("%d failures" % len(failures))
 sys.exit(1 if failures else 0)

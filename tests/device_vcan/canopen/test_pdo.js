@@ -19,7 +19,7 @@ const TILT = 0x180 + NODE;
 const PITCH = 20;
 const ROLL = -10;
 
-describe('node-canopen decodes the Tilt TPDO from the EDS', () => {
+describe('node-canopen decodes the TPDOs from the EDS', () => {
   let bus;
   let master;
   let dev;
@@ -64,6 +64,26 @@ describe('node-canopen decodes the Tilt TPDO from the EDS', () => {
       `(${mapped}); a mapped object missing from the EDS shifts the later ones`);
   });
 
+  it('Eds#getTransmitPdos finds all four TPDOs, each mapping 8 bytes of objects in the EDS', () => {
+    // From docs/canopen.md: TPDO1 Tilt 0x180+n, TPDO2 Accel 0x280+n, TPDO3 Raw 0x380+n,
+    // TPDO4 Alarm 0x480+n; Accel maps 0x2020:1..4, Raw 0x2021:1..4, Alarm 0x2014:1..2, 0x2013,
+    // 0x2012:1..3.
+    const tpdos = eds.getTransmitPdos();
+    const want = {
+      [0x180 + NODE]: ['0x6010:0', '0x6020:0', '0x2010:0', '0x2011:1', '0x2011:2', '0x2011:3'],
+      [0x280 + NODE]: ['0x2020:1', '0x2020:2', '0x2020:3', '0x2020:4'],
+      [0x380 + NODE]: ['0x2021:1', '0x2021:2', '0x2021:3', '0x2021:4'],
+      [0x480 + NODE]: ['0x2014:1', '0x2014:2', '0x2013:0', '0x2012:1', '0x2012:2', '0x2012:3'],
+    };
+    assert.deepEqual(tpdos.map((p) => p.cobId).sort(), Object.keys(want).map(Number).sort(),
+      'the TPDO COB-IDs node-canopen found');
+    for (const p of tpdos) {
+      const mapped = p.dataObjects.map((o) => `${lib.hex(o.index, 4)}:${o.subIndex ?? 0}`);
+      assert.deepEqual(mapped, want[p.cobId], `mapping of ${lib.hex(p.cobId, 3)}`);
+      assert.equal(p.dataObjects.reduce((n, o) => n + o.size, 0), 8, `${lib.hex(p.cobId, 3)} bytes`);
+    }
+  });
+
   it('the master decodes pitch and roll within 3 deg of the rig, status, counter and CRC', async () => {
     master = new lib.Master(bus);
     try {
@@ -78,8 +98,10 @@ describe('node-canopen decodes the Tilt TPDO from the EDS', () => {
     dev = new lib.Inclino({ node: NODE, seed: 3, pitch: PITCH, roll: ROLL });
     await dev.start(bus);
     const decoded = [];
+    const accels = [];
     const enough = new Promise((resolve) => {
       master.device.pdo.on('pdo', (pdo) => {
+        if (pdo.cobId === 0x280 + NODE) accels.push(pdo.dataObjects.map((o) => o.value));
         if (pdo.cobId !== TILT) return;
         decoded.push({ values: pdo.dataObjects.map((o) => o.value), raw: Buffer.concat(pdo.dataObjects.map((o) => o.raw)) });
         if (decoded.length === 50) resolve();
@@ -97,6 +119,14 @@ describe('node-canopen decodes the Tilt TPDO from the EDS', () => {
       assert.ok(counter >= 0 && counter <= 14, `counter ${counter} outside 0..14`);
       assert.equal(d.raw[7], lib.tiltCrc(TILT, d.raw), `CRC of ${d.raw.toString('hex')}: expected ` +
         `${lib.hex(lib.tiltCrc(TILT, d.raw))}, decoded ${lib.hex(d.raw[7])}`);
+    }
+    // 50 Tilt frames at 10 ms take 0.5 s: Accel (every 100 ms) came too. Its three axes, in
+    // 0.1 mg, make |g| = 1 within the factory calibration's few percent; the sim is at 25 degC.
+    assert.ok(accels.length >= 3, `expected Accel PDOs (0x${(0x280 + NODE).toString(16)}) too, got ${accels.length}`);
+    for (const [ax, ay, az, t] of accels) {
+      const g = Math.hypot(ax, ay, az) / 10000;
+      assert.ok(Math.abs(g - 1) < 0.1, `|a| = ${g.toFixed(3)} g from Ax1 ${ax}, Ay1 ${ay}, Az1 ${az}`);
+      assert.equal(t, 2500, `temperature ${t} (0.01 degC): the sim's 25.00`);
     }
   });
 });

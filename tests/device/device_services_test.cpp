@@ -91,14 +91,7 @@ struct Timed {
 };
 
 // A classic data frame with these bytes (DLC = their number).
-P::CanFrame frame(std::uint32_t id, std::initializer_list<std::uint8_t> bytes) {
-  P::CanFrame f;
-  f.id = id;
-  f.dlc = static_cast<std::uint8_t>(bytes.size());
-  std::size_t i = 0;
-  for (auto b : bytes) f.data[i++] = b;
-  return f;
-}
+constexpr auto frame = &protocol::make_frame;
 // An NMT command [cs node] on 0x000.
 P::CanFrame nmt(std::uint8_t cs, std::uint8_t node) {
   return frame(0x000, {cs, node});

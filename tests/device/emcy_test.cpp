@@ -10,14 +10,8 @@ namespace {
 using protocol::CanFrame;
 using protocol::Error;
 
-CanFrame frame(std::uint32_t id, std::initializer_list<std::uint8_t> bytes) {
-  CanFrame f;
-  f.id = id;
-  f.dlc = static_cast<std::uint8_t>(bytes.size());
-  std::size_t i = 0;
-  for (auto b : bytes) f.data[i++] = b;
-  return f;
-}
+// Frames written out by hand: identifier and payload bytes.
+constexpr auto frame = &protocol::make_frame;
 
 TEST(EmcyCodes, AreCiA301Table21) {
   EXPECT_EQ(emcy_code::kErrorReset, 0x0000);

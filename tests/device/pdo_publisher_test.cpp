@@ -13,14 +13,8 @@ using protocol::Error;
 
 constexpr std::int64_t kMs = 1000;
 
-CanFrame frame(std::uint32_t id, std::initializer_list<std::uint8_t> bytes) {
-  CanFrame f;
-  f.id = id;
-  f.dlc = static_cast<std::uint8_t>(bytes.size());
-  std::size_t i = 0;
-  for (auto b : bytes) f.data[i++] = b;
-  return f;
-}
+// Frames written out by hand: identifier and payload bytes.
+constexpr auto frame = &protocol::make_frame;
 
 // Tilt pitch 1.00 deg, roll -2.50 deg, status 0x01; Accel 0.5 / -0.25 / 1.0 g, 25.00 degC.
 PdoSample sample() {

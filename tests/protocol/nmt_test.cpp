@@ -6,14 +6,8 @@
 namespace inclino::protocol {
 namespace {
 
-CanFrame frame(std::uint32_t id, std::initializer_list<std::uint8_t> bytes) {
-  CanFrame f;
-  f.id = id;
-  f.dlc = static_cast<std::uint8_t>(bytes.size());
-  std::size_t i = 0;
-  for (auto b : bytes) f.data[i++] = b;
-  return f;
-}
+// Frames written out by hand: identifier and payload bytes.
+constexpr auto frame = &make_frame;
 
 TEST(NmtFrame, EncodesCommandAndNode) {
   EXPECT_EQ(encode_nmt(NmtCommand::kStart, 5), frame(0x000, {0x01, 0x05}));

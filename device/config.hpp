@@ -33,7 +33,7 @@ struct DeviceConfig {
   bool user_calibration = false;  // calibration came from a commit (status bit 0)
 
   std::uint8_t node_id = 1;              // 1..127, or kNodeUnconfigured (set by LSS)
-  std::uint8_t bit_timing_index = 3;     // CiA 301 bit timing table index (3 = 250 kbit/s), by LSS
+  std::uint8_t bit_timing_index = 3;     // CiA 305 bit timing table index (3 = 250 kbit/s), by LSS
   std::uint32_t serial_number = 0;       // 0x1018:4; 0 = not provisioned (derived at start)
   std::uint16_t heartbeat_ms = 1000;   // 0x1017, 0 = off
   std::uint32_t nmt_startup = 0;         // 0x1F80: bit 2 = 0 starts by itself
@@ -58,8 +58,9 @@ struct DeviceConfig {
   std::int16_t pitch_diff_offset_cdeg = 0;
   std::int16_t roll_diff_offset_cdeg = 0;
 
-  // Tilt alarm (0x2400): |pitch| or |roll| above its limit for debounce_ms raises it; it clears
-  // once both are below limit - hysteresis for debounce_ms. Limits in 0.01 degree, 0 = disabled.
+  // Tilt alarm (0x2400), per axis: |angle| >= its limit for debounce_ms raises that axis's bit;
+  // it clears once |angle| < limit - hysteresis for debounce_ms (tilt_alarm.hpp). Limits in
+  // 0.01 degree (1..18000); an axis is switched off in alarm_enable.
   std::uint16_t alarm_pitch_limit_cdeg = 1000;
   std::uint16_t alarm_roll_limit_cdeg = 1000;
   std::uint16_t alarm_hysteresis_cdeg = 100;

@@ -171,13 +171,14 @@ void Device::process_locked(const RawSample& sample, bool ok, const std::string&
   if (s.session.active() && now_us - last_sdo_us_ > setup_.session_timeout_us)
     end_session_locked("gateway silent");
 
-  publish_locked(sample, ok, now_us);
+  publish_locked(ok, now_us);
   if (auto hb = s.nmt.poll_heartbeat(s.config.heartbeat_ms, now_us)) queue_locked(*hb);
-  if (s.nmt.emcy_allowed())
+  // EMCY waits while NMT forbids it and while the controller is bus off (nothing could go out).
+  if (s.nmt.emcy_allowed() && !bus_off_)
     while (auto f = s.emcy.poll(now_us)) queue_locked(*f);
 }
 
-void Device::publish_locked(const RawSample& sample, bool ok, std::int64_t now_us) {
+void Device::publish_locked(bool ok, std::int64_t now_us) {
   NodeState& s = state_;
   const Outputs& out = s.snapshot.out;
   PdoSample p;
@@ -196,17 +197,12 @@ void Device::publish_locked(const RawSample& sample, bool ok, std::int64_t now_u
     raw.sample_counter = s.session.take_raw_counter();
     p.raw = raw;
   }
-  (void)sample;
   if (out.alarm_changed) {
     P::Alarm a;
     a.bits = out.alarm_bits;
     a.pitch_deg = out.pitch_deg;  // the encoder rounds to 0.01 deg and saturates
     a.roll_deg = out.roll_deg;
     p.alarm_change = a;
-    s.last.alarm_pitch_cdeg =
-        static_cast<std::int16_t>(std::lround(std::clamp(a.pitch_deg, -180.0, 180.0) * 100));
-    s.last.alarm_roll_cdeg =
-        static_cast<std::int16_t>(std::lround(std::clamp(a.roll_deg, -180.0, 180.0) * 100));
   }
   if (!s.nmt.pdo_allowed()) return;
   const auto frames = s.pdo.on_sample(p, now_us);
@@ -217,6 +213,9 @@ void Device::publish_locked(const RawSample& sample, bool ok, std::int64_t now_u
       s.last.tilt_counter = f.data[5];
       s.last.tilt_crc = f.data[7];
     } else if (f.id == alarm_id) {
+      // 0x2012 and 0x2014 are what the last Alarm frame carried.
+      s.last.alarm_pitch_cdeg = static_cast<std::int16_t>(f.data[0] | (f.data[1] << 8));
+      s.last.alarm_roll_cdeg = static_cast<std::int16_t>(f.data[2] | (f.data[3] << 8));
       s.last.alarm_counter = f.data[5];
       s.last.alarm_crc = f.data[7];
     }
@@ -309,6 +308,11 @@ void Device::on_frame(const bus::CanFrame& frame, std::int64_t now_us) {
       std::lock_guard lock(mutex_);
       NodeState& s = state_;
       DeviceConfig next = loaded.used_path.empty() ? s.factory : loaded.config;
+      if (loaded.store_fault && !s.store_fault) {
+        // As at start: files exist but none is valid, the factory defaults are in use.
+        s.store_fault = true;
+        s.emcy.raise(emcy_code::kDataSet, kErrRegManufacturer);
+      }
       next.node_id = s.config.node_id;
       next.serial_number = s.config.serial_number;
       end_session_locked("NMT reset node");
@@ -387,9 +391,9 @@ void Device::on_bus_event(const bus::BusEvent& event, std::int64_t now_us) {
     case bus::BusEventKind::kRxOverrun:
       emcy.raise(emcy_code::kCanOverrun, kErrRegCommunication);
       overrun_until_us_ = now_us + kOverrunHoldUs;
-      log("CAN receive overrun" + (event.lost_frames ? ": " + std::to_string(event.lost_frames) +
-                                                          " frames lost"
-                                                    : std::string()));
+      log("CAN receive overrun" + (event.lost_frames
+                                       ? ": " + std::to_string(event.lost_frames) + " frames lost"
+                                       : std::string()));
       break;
     case bus::BusEventKind::kErrorPassive:
       emcy.raise(emcy_code::kErrorPassive, kErrRegCommunication);
@@ -400,10 +404,12 @@ void Device::on_bus_event(const bus::BusEvent& event, std::int64_t now_us) {
       log("CAN controller error active again");
       break;
     case bus::BusEventKind::kBusOff:
+      bus_off_ = true;
       emcy.raise(emcy_code::kBusOffRecovered, kErrRegCommunication);
       log("CAN controller bus off");
       break;
     case bus::BusEventKind::kBusOffRecovered:
+      bus_off_ = false;
       emcy.clear(emcy_code::kErrorPassive);
       emcy.clear(emcy_code::kBusOffRecovered);
       log("CAN controller recovered from bus off");

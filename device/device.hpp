@@ -113,7 +113,8 @@ class Device : private SdoTarget, private LssTarget {
   void log(const std::string& line) const;
   void process_locked(const RawSample& sample, bool ok, const std::string& error,
                       std::int64_t now_us);
-  void publish_locked(const RawSample& sample, bool ok, std::int64_t now_us);
+  // The TPDO frames due for the sample just processed (ok: it was read).
+  void publish_locked(bool ok, std::int64_t now_us);
   std::uint8_t status_bits_locked() const;
   void update_faults_locked(bool sensor_ok);
   // Takes the configuration into the pipeline and the services after a write changed it.
@@ -144,6 +145,7 @@ class Device : private SdoTarget, private LssTarget {
   bool filters_stale_ = true;  // the node-ID or SYNC COB-ID changed: the CAN thread refilters
   std::int64_t last_sdo_us_ = 0;
   std::optional<std::int64_t> overrun_until_us_;  // 0x8110 stays active until then
+  bool bus_off_ = false;                          // the controller is bus off: EMCY frames wait
   std::string sensor_error_;
 
   // Owned by the CAN thread only (no lock).

@@ -223,6 +223,8 @@ int main(int argc, char** argv) {
   log_line("stopped: malformed frames " + std::to_string(c.rx_malformed.load()) + ", SDO aborts " +
            std::to_string(c.sdo_aborts.load()) + ", Modbus exceptions " +
            std::to_string(c.modbus_exceptions.load()) + ", CAN send errors " +
-           std::to_string(c.tx_errors.load()));
+           std::to_string(c.tx_errors.load()) + ", store failures " +
+           std::to_string(c.store_failures.load()) + ", bad keys " +
+           std::to_string(c.bad_keys.load()));
   return 0;
 }

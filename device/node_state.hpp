@@ -38,7 +38,7 @@ struct Counters {
   std::atomic<std::uint32_t> bad_keys{0};
 };
 
-// The E2E fields of the last Tilt and Alarm frames sent (0x2011, 0x2012, 0x2014).
+// What the last Tilt and Alarm frames sent carried (0x2011, 0x2012, 0x2014).
 struct LastFrames {
   std::uint8_t tilt_counter = 0, tilt_crc = 0;
   std::uint8_t alarm_counter = 0, alarm_crc = 0;

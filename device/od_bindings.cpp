@@ -56,7 +56,7 @@ P::Result<std::uint32_t> read_error_history(const OdCall& c, const P::OdEntry& e
   return v;
 }
 P::Status write_error_count(const OdCall& c, const P::OdEntry& e, double, std::uint32_t data) {
-  return c.state.emcy.write_history(e.sub, data);  // the table allows only 0: clears
+  return c.state.emcy.write_history(e.sub, data);  // 0 clears; another value: 0x06090030
 }
 
 // COB-IDs whose only allowed change is bit 31 (valid / not valid) of the node's own ID.

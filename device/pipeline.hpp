@@ -4,7 +4,8 @@
 //   a_f   = mean of the last `filter_window` a_g      (moving average, 0x2002)
 //   (p,r) = calib::compute_tilt(a_f, mode)            (SPEC section 3)
 //   x     = p or -p when 0x6011 bit 0 inverts (r, 0x6021 alike)       (CiA 410)
-//   out   = wrap180(x + offset + differential offset) when 0x6011 bit 1 scales, else x
+//   out   = wrap180(x + offset + differential offset) when 0x6011 bit 1 scales, else wrap180(x);
+//           clamped to +-90 instead of wrapped in horizon mode
 //           (offset 0x6013 set by a preset 0x6012; differential offset 0x6014)
 //   alarm = TiltAlarm(out)                            (limits, hysteresis, debounce, 0x2400)
 //   motion = !still(a_g)                              (status bit 3)
@@ -33,7 +34,7 @@ struct Outputs {
   bool alarm_changed = false;  // alarm bits differ from the previous sample's
   bool inverted = false;
   bool motion = false;
-  bool valid = false;          // false on free fall or non-finite data (sensor fault)
+  bool valid = false;          // false on free fall or non-finite data (the device: motion)
   std::uint16_t sample_counter = 0;
 };
 

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "protocol/lss.hpp"
 #include "protocol/object_dictionary.hpp"
 
 namespace inclino::protocol {
@@ -113,9 +114,10 @@ std::string eds_text(int node) {
   out += "ProductNumber=" + hex(static_cast<std::uint32_t>(product->default_value), 8) + "\n";
   out += "RevisionNumber=" + hex(static_cast<std::uint32_t>(revision->default_value), 8) + "\n";
   out += "OrderCode=inclino\n";
+  // Every rate LSS configures (protocol/lss.hpp's table; the interface sets the real one).
   for (const int rate : {10, 20, 50, 125, 250, 500, 800, 1000})
-    out += "BaudRate_" + std::to_string(rate) + "=" +
-           (rate == 125 || rate == 250 || rate == 500 || rate == 1000 ? "1" : "0") + "\n";
+    out += "BaudRate_" + std::to_string(rate) +
+           (lss_bit_timing_index(static_cast<std::uint16_t>(rate)) ? "=1\n" : "=0\n");
   out += "SimpleBootUpMaster=0\n";
   out += "SimpleBootUpSlave=1\n";
   out += "Granularity=0\n";

@@ -6,6 +6,7 @@
 
 #include <set>
 
+#include "crypto/security_key.hpp"
 #include "device/node_state.hpp"
 #include "protocol/object_dictionary.hpp"
 
@@ -71,11 +72,35 @@ TEST(OdBinding, ReadAndWriteGoThroughTheTableChecks) {
   // A constant: its table value; a VISIBLE_STRING cannot be written.
   EXPECT_EQ(*od_read(call, **P::find_entry(0x1000, 0)), 0x0000019Au);
   EXPECT_EQ(od_write(call, **P::find_entry(0x1008, 0), 0, 4).error(), P::Error::kReadOnly);
+  // The CiA 410 processing changes the measurement: it needs the unlock (0x08000022).
+  for (const std::uint16_t index : {0x6011, 0x6014, 0x6021, 0x6024})
+    EXPECT_EQ(od_write(call, **P::find_entry(index, 0), 1, index % 2 ? 1 : 2).error(),
+              P::Error::kLocked)
+        << std::hex << index;
   // 0x1F80: 0 or 4 only.
   const auto& startup = **P::find_entry(0x1F80, 0);
   EXPECT_EQ(od_write(call, startup, 1, 4).error(), P::Error::kOutOfRange);
   EXPECT_TRUE(od_write(call, startup, 4, 4).ok());
   EXPECT_EQ(s.config.nmt_startup, 4u);
+}
+
+// A preset P with a differential offset d: offset = P - x - d, so x + offset + d reads P.
+TEST(OdBinding, PresetAccountsForTheDifferentialOffset) {
+  NodeState s(1, true);
+  const std::vector<std::uint8_t> secret(32, 0x42);
+  s.security.emplace(crypto::Secret(secret), [](std::uint32_t& seed) {
+    seed = 0x01020304;
+    return true;
+  });
+  const OdCall call{s, 0, Channel::kCan};
+  const std::uint32_t seed = *od_read(call, **P::find_entry(0x2300, 1));
+  ASSERT_TRUE(
+      od_write(call, **P::find_entry(0x2300, 2), crypto::security_key(secret, seed), 4).ok());
+  s.snapshot.out.pitch_raw_deg = 12.34;   // x, as the pipeline reported it
+  s.config.pitch_diff_offset_cdeg = 100;  // d = 1.00
+  const auto preset = P::encode_value(P::DataType::kInteger16, 2000);  // P = 20.00
+  ASSERT_TRUE(od_write(call, **P::find_entry(0x6012, 0), preset, 2).ok());
+  EXPECT_EQ(s.config.pitch_offset_cdeg, 666);  // 20.00 - 12.34 - 1.00 = 6.66
 }
 
 }  // namespace

@@ -33,6 +33,38 @@ TEST(Pipeline, FactoryPartReadsItsTilt) {
   EXPECT_EQ(out.sample_counter, 19);
 }
 
+// CiA 410 0x6011/0x6021: value = (bit 0 ? -x : x) + (bit 1 ? offset + differential offset : 0).
+// The part sits at pitch 30, roll -20; offsets 0x6013 = +5.00, 0x6014 = +1.00 (pitch) and
+// 0x6023 = -2.00, 0x6024 = +0.50 (roll). Expected values worked out by hand per operating value.
+TEST(Pipeline, Cia410OperatingParameterInvertsAndScales) {
+  struct Case {
+    std::uint8_t operating;
+    double pitch, roll;
+  };
+  const Case cases[] = {
+      {0, 30, -20},                    // neither: x
+      {1, -30, 20},                    // inverted: -x
+      {2, 30 + 5 + 1, -20 - 2 + 0.5},  // scaled: x + offset + differential
+      {3, -30 + 5 + 1, 20 - 2 + 0.5},  // both: -x + offset + differential
+  };
+  for (const Case& k : cases) {
+    DeviceConfig c;
+    c.pitch_operating = c.roll_operating = k.operating;
+    c.pitch_offset_cdeg = 500;
+    c.pitch_diff_offset_cdeg = 100;
+    c.roll_offset_cdeg = -200;
+    c.roll_diff_offset_cdeg = 50;
+    Pipeline p;
+    p.configure(c);
+    Outputs out;
+    for (int i = 0; i < 20; ++i) out = p.process(flat_tilted(30, -20), i * 10'000);
+    EXPECT_NEAR(out.pitch_deg, k.pitch, 0.1) << int(k.operating);
+    EXPECT_NEAR(out.roll_deg, k.roll, 0.1) << int(k.operating);
+    // What a preset refers to is x after the inversion, before the offsets.
+    EXPECT_NEAR(out.pitch_raw_deg, (k.operating & 1) ? -30 : 30, 0.1) << int(k.operating);
+  }
+}
+
 TEST(Pipeline, ZeroSetOffsetsAndWraps) {
   DeviceConfig c;
   c.pitch_offset_cdeg = 17000;  // +170 deg

@@ -463,8 +463,9 @@ TEST_F(DeviceServices, ResetCommunicationAppliesAStored0x1F80) {
   EXPECT_EQ(count(run(50'000), 0x181), 0u);
 }
 
-// Was a bug: the same cause as above for NMT reset node: the store is reloaded (0x1F80 reads 4) but the
-// Nmt still auto-starts. The same fix covers it (reset node ends in reset_communication_locked).
+// Was a bug: the same cause as above for NMT reset node: the store is reloaded (0x1F80 reads 4) but
+// the Nmt still auto-starts. The same fix covers it (reset node ends in
+// reset_communication_locked).
 TEST_F(DeviceServices, ResetNodeAppliesAStored0x1F80) {
   boot();
   ASSERT_EQ(write(0x1F80, 0, 4, 4), 0u);
@@ -694,8 +695,8 @@ TEST_F(DeviceServices, TransmissionTypeReservedAndRtrValuesAbort) {
   EXPECT_EQ(count(run(100'000), 0x181), 10u);  // 255 is event-driven like 254
 }
 
-// Was a bug: CiA 301 §7.5.2.35 says the inhibit time (sub 3) and the SYNC start value (sub 6) shall not
-// be changed while the PDO exists (sub 1 bit 31 = 0); CANopenNode's OD_write_18xx answers
+// Was a bug: CiA 301 §7.5.2.35 says the inhibit time (sub 3) and the SYNC start value (sub 6) shall
+// not be changed while the PDO exists (sub 1 bit 31 = 0); CANopenNode's OD_write_18xx answers
 // ODR_INVALID_VALUE (0x06090030), device/pdo_publisher.hpp's check_change() documents kDeviceState
 // (0x08000022). device/od_bindings.cpp tpdo_bindings() (lines 351, 353) binds sub 3 and sub 6 as
 // plain fields
@@ -802,8 +803,8 @@ TEST_F(DeviceServices, ErrorHistoryClearsWithZero) {
   EXPECT_EQ(count(run(20'000), 0x081), 0u);  // clearing the history sends nothing
 }
 
-// Was a bug: CiA 301 §7.5.2.5 (0x1003): "Values greater than 0 must not be written. This results in an
-// abort message (error code 0609 0030h)"; CANopenNode's OD_write_1003 answers ODR_INVALID_VALUE
+// Was a bug: CiA 301 §7.5.2.5 (0x1003): "Values greater than 0 must not be written. This results in
+// an abort message (error code 0609 0030h)"; CANopenNode's OD_write_1003 answers ODR_INVALID_VALUE
 // (0x06090030). protocol/od_table.cpp gives 0x1003:0 the range 0..0, so protocol::check_write()
 // answers kTooHigh (0x06090031) before the binding's write_error_count (device/od_bindings.cpp) and
 // Emcy::write_history (which returns kOutOfRange, 0x06090030) are reached.
@@ -1108,6 +1109,68 @@ TEST_F(DeviceServices, CalibrationSessionStreamsRawOnlyWhileOperational) {
   deliver(nmt(0x01, 1));
   ASSERT_EQ(write(0x2200, 1, 0, 1), 0u);
   EXPECT_EQ(count(run(30'000), 0x381), 0u);  // the session ended
+}
+
+}  // namespace
+}  // namespace inclino::device
+
+namespace inclino::device {
+namespace {
+
+// CiA 301: EMCY is not sent in stopped; raised meanwhile, it goes out on entering pre-operational.
+TEST_F(DeviceServices, EmcyRaisedWhileStoppedWaitsForPreOperational) {
+  boot();
+  run(20'000);
+  deliver(nmt(0x02, 1));  // stop
+  source_->fail = true;
+  EXPECT_EQ(count(run(100'000), 0x081), 0u);
+  deliver(nmt(0x80, 1));  // pre-operational
+  const auto emcy = with_id(run(10'000), 0x081);
+  ASSERT_EQ(emcy.size(), 1u);
+  EXPECT_EQ(str(emcy[0].frame), "081 [00 50 21 00 00 00 00 00]");
+}
+
+// A SYNC with two data bytes, or a counter of 0 or 241, is counted in 0x2500:1 and answers
+// nothing; a good SYNC still gets the synchronous Tilt.
+TEST_F(DeviceServices, MalformedSyncIsCountedAndIgnored) {
+  boot();
+  ASSERT_EQ(write(0x1800, 2, 1, 1), 0u);  // Tilt on every SYNC
+  const std::uint32_t before = read(0x2500, 1);
+  EXPECT_EQ(count(deliver(frame(0x080, {1, 2})), 0x181), 0u);
+  EXPECT_EQ(count(deliver(frame(0x080, {0})), 0x181), 0u);
+  EXPECT_EQ(count(deliver(frame(0x080, {241})), 0x181), 0u);
+  EXPECT_EQ(read(0x2500, 1), before + 3);
+  EXPECT_EQ(count(deliver(frame(0x080, {7})), 0x181), 1u);
+}
+
+// 0x1F80 takes 0 or 4 only (bit 2); other values abort 0x06090030.
+TEST_F(DeviceServices, NmtStartupTakesOnlyBitTwo) {
+  boot();
+  for (const std::uint32_t v : {1u, 2u, 8u, 0x80000000u})
+    EXPECT_NE(write(0x1F80, 0, v, 4), 0u) << v;
+  EXPECT_EQ(write(0x1F80, 0, 1, 4), 0x06090030u);
+  EXPECT_EQ(write(0x1F80, 0, 4, 4), 0u);
+  EXPECT_EQ(read(0x1F80, 0), 4u);
+}
+
+// Reset node ends a calibration session and relocks SDO and Modbus alike.
+TEST_F(DeviceServices, ResetNodeEndsTheSessionAndRelocksBothChannels) {
+  boot();
+  unlock();
+  ASSERT_EQ(write(0x2200, 1, 1, 1), 0u);  // session on
+  // The Modbus channel's own unlock, through the same table (as the Modbus server does).
+  const auto& seed_entry = **protocol::find_entry(0x2300, 1);
+  const auto& key_entry = **protocol::find_entry(0x2300, 2);
+  const auto seed = dev_->read_entry(seed_entry, now_, Channel::kModbus);
+  ASSERT_TRUE(seed.ok());
+  ASSERT_TRUE(
+      dev_->write_entry(key_entry, crypto::security_key(kSecret, *seed), 4, now_, Channel::kModbus)
+          .ok());
+  ASSERT_TRUE(dev_->unlocked(now_, Channel::kModbus));
+  deliver(nmt(0x81, 1));  // reset node
+  EXPECT_EQ(dev_->session(), SessionState::kIdle);
+  EXPECT_FALSE(dev_->unlocked(now_, Channel::kCan));
+  EXPECT_FALSE(dev_->unlocked(now_, Channel::kModbus));
 }
 
 }  // namespace

@@ -159,17 +159,9 @@ bool SdoClient::upload(P::SdoAddress address, std::vector<std::uint8_t>& value,
   std::vector<std::uint8_t> bytes;
   bool toggle = false;
   for (;;) {
-    if (!send(P::sdo_upload_segment_request(node_, toggle), address)) return false;
-    if (!await(address, true, r)) {
-      if (failure_.error == P::Error::kTimeout)
-        (void)bus_.send(P::sdo_client_abort(node_, address, P::sdo_abort_code(P::Error::kTimeout)));
+    if (!exchange_segment(P::sdo_upload_segment_request(node_, toggle), address,
+                          Kind::kUploadSegment, toggle, r))
       return false;
-    }
-    if (r.kind == Kind::kAbort) return server_aborted(address, r.data);
-    if (r.kind != Kind::kUploadSegment)
-      return client_abort(address, P::Error::kUnexpected, "unexpected response");
-    if (r.toggle != toggle)
-      return client_abort(address, P::Error::kToggleBit, "toggle bit not alternated");
     const auto data = r.segment_data();
     bytes.insert(bytes.end(), data.begin(), data.end());
     if (bytes.size() > max_bytes)
@@ -182,6 +174,23 @@ bool SdoClient::upload(P::SdoAddress address, std::vector<std::uint8_t>& value,
     toggle = !toggle;
   }
   value = std::move(bytes);
+  return true;
+}
+
+bool SdoClient::exchange_segment(const P::CanFrame& request, P::SdoAddress address,
+                                 P::SdoServerFrame::Kind expected, bool toggle,
+                                 P::SdoServerFrame& r) {
+  if (!send(request, address)) return false;
+  if (!await(address, true, r)) {
+    if (failure_.error == P::Error::kTimeout)
+      (void)bus_.send(P::sdo_client_abort(node_, address, P::sdo_abort_code(P::Error::kTimeout)));
+    return false;
+  }
+  if (r.kind == P::SdoServerFrame::Kind::kAbort) return server_aborted(address, r.data);
+  if (r.kind != expected)
+    return client_abort(address, P::Error::kUnexpected, "unexpected response");
+  if (r.toggle != toggle)
+    return client_abort(address, P::Error::kToggleBit, "toggle bit not alternated");
   return true;
 }
 
@@ -199,19 +208,10 @@ bool SdoClient::download_segmented(P::SdoAddress address, std::span<const std::u
   for (;;) {
     const std::size_t count = std::min(P::kSdoSegmentBytes, value.size() - offset);
     const bool last = offset + count == value.size();
-    if (!send(P::sdo_download_segment_request(node_, toggle, value.subspan(offset, count), last),
-              address))
+    if (!exchange_segment(
+            P::sdo_download_segment_request(node_, toggle, value.subspan(offset, count), last),
+            address, Kind::kDownloadSegmentAck, toggle, r))
       return false;
-    if (!await(address, true, r)) {
-      if (failure_.error == P::Error::kTimeout)
-        (void)bus_.send(P::sdo_client_abort(node_, address, P::sdo_abort_code(P::Error::kTimeout)));
-      return false;
-    }
-    if (r.kind == Kind::kAbort) return server_aborted(address, r.data);
-    if (r.kind != Kind::kDownloadSegmentAck)
-      return client_abort(address, P::Error::kUnexpected, "unexpected response");
-    if (r.toggle != toggle)
-      return client_abort(address, P::Error::kToggleBit, "toggle bit not alternated");
     if (last) return true;
     offset += count;
     toggle = !toggle;

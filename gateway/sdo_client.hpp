@@ -69,6 +69,12 @@ class SdoClient {
   // segment (segments true); an abort for `address` (or any abort while segments). False on
   // timeout or a bus error (failure_ filled).
   bool await(protocol::SdoAddress address, bool segments, protocol::SdoServerFrame& frame);
+  // One segment of a transfer in progress: sends `request`, waits for the answer (aborting the
+  // transfer on a timeout), and checks it is a segment of `expected` kind with `toggle`; false
+  // with failure_ filled (and the client abort sent) otherwise.
+  bool exchange_segment(const protocol::CanFrame& request, protocol::SdoAddress address,
+                        protocol::SdoServerFrame::Kind expected, bool toggle,
+                        protocol::SdoServerFrame& frame);
   // Uploads index:sub; more than max_bytes: the client aborts with `too_long`.
   bool upload(protocol::SdoAddress address, std::vector<std::uint8_t>& value, std::size_t max_bytes,
               protocol::Error too_long);

@@ -40,6 +40,11 @@ class CalibrateBatchTest(unittest.TestCase):
     def crc(self, node):
         return lib.Sdo(self.bus, node).read(0x2100, 13)
 
+    @staticmethod
+    def said_running(path):
+        with open(path, "rb") as f:
+            return b"running:" in f.read()
+
     def batch(self, nodes, secret_file, out):
         return subprocess.Popen([GATEWAY, "calibrate", "--can", "vcan0", "--nodes", nodes,
                                  "--secret-file", secret_file, "--rig", "sim", "--seconds", "2",
@@ -74,8 +79,10 @@ class CalibrateBatchTest(unittest.TestCase):
         batch = json.loads(out_text)
         with open(os.path.join(out, "batch.json")) as f:
             self.assertEqual(json.load(f), batch)
-        self.assertEqual((batch["passed"], batch["failed"]), (2, 2))
         units = {u["node"]: u for u in batch["units"]}
+        why = {n: (u["result"].get("failed_step"), u["result"].get("error")) for n, u in
+               units.items()}
+        self.assertEqual((batch["passed"], batch["failed"]), (2, 2), (why, text[-3000:]))
         self.assertEqual(sorted(units), [21, 22, 23, 24])
         for n in (21, 22):
             r = units[n]["result"]
@@ -130,7 +137,7 @@ class CalibrateBatchTest(unittest.TestCase):
         for serial in (2002, 2001):
             path = os.path.join(work, f"device-{serial}.log")
             deadline = time.monotonic() + 60
-            while b"running:" not in open(path, "rb").read():
+            while not self.said_running(path):
                 self.assertLess(time.monotonic(), deadline, f"device {serial} never ran")
                 time.sleep(0.05)  # poll interval of a condition awaited
         out = os.path.join(OUT, "auto")

@@ -12,8 +12,9 @@ endif()
 set(INCLINO_CANOPEN_NPM_DIR ${CMAKE_BINARY_DIR}/canopen-npm)
 
 foreach(part pdo sdo nmt sync emcy lss)
-  add_test(NAME vcan.canopen.${part} COMMAND ${INCLINO_NODE} --test test_${part}.js
-           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-  set_tests_properties(vcan.canopen.${part} PROPERTIES LABELS vcan RESOURCE_LOCK vcan TIMEOUT 600
-    ENVIRONMENT "INCLINO_SOURCE_DIR=${INCLINO_ROOT};INCLINO_BIN_DIR=${CMAKE_BINARY_DIR}/bin;NODE_PATH=${INCLINO_CANOPEN_NPM_DIR}/node_modules;PYTHONDONTWRITEBYTECODE=1")
+  inclino_vcan_test(vcan.canopen.${part} 600 ${CMAKE_CURRENT_SOURCE_DIR}
+                    ${INCLINO_NODE} --test test_${part}.js)
+  set_tests_properties(vcan.canopen.${part} PROPERTIES ENVIRONMENT
+    "${INCLINO_VCAN_ENV};NODE_PATH=${INCLINO_CANOPEN_NPM_DIR}/node_modules")
 endforeach()
+set_tests_properties(vcan.canopen.lss PROPERTIES COST 38)

@@ -1,8 +1,8 @@
 // `decode --log FILE [--dbc FILE] [--json|--csv] [--stats] [--out FILE]`: decode a candump -L
 // log offline. Streams the log in 1 MiB blocks (never the whole file), parses the usual line
 // form with gateway/decode.hpp's fast path (protocol/candump.hpp for the rest), decodes each
-// inclino frame into one reused output buffer, writes it out in 256 KiB blocks. --stats writes
-// only the bus summary at the end (gateway/decode_stats.cpp).
+// inclino frame straight into one reused output buffer, writes it out in 256 KiB blocks. --stats
+// writes only the bus summary at the end (gateway/decode_stats.cpp).
 #include <unistd.h>
 
 #include <cerrno>
@@ -77,10 +77,10 @@ bool is_fd_line(std::string_view line) {
 class Decoder {
  public:
   Decoder(const Options& o, std::FILE* out) : o_(o), out_(out) {
-    buffer_.reserve(kFlushBytes + 4096);
+    buffer_.resize(kFlushBytes + line_bytes_max(""));
     progress_ = ::isatty(STDERR_FILENO) == 1;
     start_us_ = last_progress_us_ = steady_us();
-    if (o_.csv && !o_.stats) buffer_ += csv_header();
+    if (o_.csv && !o_.stats) append(csv_header());
   }
 
   // One log line without its newline (line numbers from 1).
@@ -112,10 +112,14 @@ class Decoder {
     if (o_.stats)
       stats_.add_stream(decoded_.kind, decoded_.address, parsed.frame);
     else if (o_.csv)
-      append_csv(buffer_, parsed.stamp, decoded_);
+      used_ = static_cast<std::size_t>(
+          write_csv(room(line_bytes_max(parsed.stamp.iface)), parsed.stamp, decoded_) -
+          buffer_.data());
     else
-      append_json(buffer_, parsed.stamp, decoded_);
-    if (buffer_.size() >= kFlushBytes) flush();
+      used_ = static_cast<std::size_t>(
+          write_json(room(line_bytes_max(parsed.stamp.iface)), parsed.stamp, decoded_) -
+          buffer_.data());
+    if (used_ >= kFlushBytes) flush();
     if (progress_ && (lines_ & 0x3FFF) == 0) show_progress();
   }
 
@@ -128,17 +132,18 @@ class Decoder {
 
   // Appends the --stats summary (text, or JSON with --json) to the output.
   void stats_summary() {
+    std::string text;
     if (o_.json)
-      append_stats_json(buffer_, stats_, decoder_);
+      append_stats_json(text, stats_, decoder_);
     else
-      append_stats_text(buffer_, stats_, decoder_);
+      append_stats_text(text, stats_, decoder_);
+    append(text);
   }
 
   // Writes what is buffered; false on a write error.
   bool flush() {
-    if (!buffer_.empty() && std::fwrite(buffer_.data(), 1, buffer_.size(), out_) != buffer_.size())
-      write_failed_ = true;
-    buffer_.clear();
+    if (used_ > 0 && std::fwrite(buffer_.data(), 1, used_, out_) != used_) write_failed_ = true;
+    used_ = 0;
     return !write_failed_;
   }
 
@@ -179,6 +184,20 @@ class Decoder {
  private:
   static constexpr std::size_t kFlushBytes = 256 * 1024;
 
+  // Where the next `bytes` of output go: after what is buffered, flushed first when they would
+  // not fit (the buffer grows for a line longer than its spare room: a very long interface).
+  char* room(std::size_t bytes) {
+    if (used_ + bytes > buffer_.size()) {
+      flush();
+      if (bytes > buffer_.size()) buffer_.resize(bytes);
+    }
+    return buffer_.data() + used_;
+  }
+  void append(std::string_view text) {
+    std::memcpy(room(text.size()), text.data(), text.size());
+    used_ += text.size();
+  }
+
   void show_progress() {
     const auto now = steady_us();
     if (now - last_progress_us_ < 1000000) return;
@@ -197,7 +216,8 @@ class Decoder {
   Decoded decoded_;
   LogStats stats_;
   std::optional<protocol::CandumpLine> slow_;  // a line the fast path left to parse_candump
-  std::string buffer_;
+  std::vector<char> buffer_;                   // the output lines are written into it, straight
+  std::size_t used_ = 0;                       // bytes of buffer_ not written out yet
   std::uint64_t lines_ = 0, frames_ = 0, other_ = 0, malformed_ = 0, first_malformed_ = 0;
   bool write_failed_ = false;
   bool progress_ = false, shown_progress_ = false;

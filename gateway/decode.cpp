@@ -275,8 +275,36 @@ namespace {
 // The longest line but its interface: every signal of the widest frame with its name (< 700).
 constexpr std::size_t kLineMax = 2048;
 
-// Writes characters into a caller's line buffer of kLineMax bytes (no bounds checks beyond
-// that guarantee; the caller appends the finished line to its output in one go).
+// "00" "01" ... "99": two digits per look-up.
+constexpr std::array<char, 200> make_digit_pairs() {
+  std::array<char, 200> t{};
+  for (int i = 0; i < 100; ++i) {
+    t[static_cast<std::size_t>(2 * i)] = static_cast<char>('0' + i / 10);
+    t[static_cast<std::size_t>(2 * i + 1)] = static_cast<char>('0' + i % 10);
+  }
+  return t;
+}
+constexpr auto kDigitPairs = make_digit_pairs();
+
+// A signal's name as written before its value, built at compile time: ,"name": for JSON and
+// ;name= for CSV (the first CSV pair drops the ';').
+template <std::size_t N>
+struct Key {
+  std::array<char, N + 3> json{};
+  std::array<char, N + 1> csv{};
+  consteval Key(const char (&name)[N]) {  // NOLINT: implicit from a literal on purpose
+    json[0] = ',';
+    json[1] = '"';
+    csv[0] = ';';
+    for (std::size_t i = 0; i + 1 < N; ++i) json[i + 2] = csv[i + 1] = name[i];
+    json[N + 1] = '"';
+    json[N + 2] = ':';
+    csv[N] = '=';
+  }
+};
+
+// Writes characters into a caller's buffer of line_bytes_max bytes (no bounds checks beyond
+// that guarantee).
 class Cursor {
  public:
   explicit Cursor(char* p) : p_(p) {}
@@ -285,7 +313,21 @@ class Cursor {
     std::memcpy(p_, t.data(), t.size());
     p_ += t.size();
   }
-  void integer(long long v) { p_ = std::to_chars(p_, p_ + 24, v).ptr; }
+  // All M characters of a fixed array (a literal without its terminating NUL: put(literal)).
+  template <std::size_t M>
+  void put(const std::array<char, M>& a) {
+    std::memcpy(p_, a.data(), M);
+    p_ += M;
+  }
+  // As std::to_chars(v) writes it.
+  void integer(long long v) {
+    if (v < 0) {
+      put('-');
+      unsigned_integer(0ull - static_cast<unsigned long long>(v));
+    } else {
+      unsigned_integer(static_cast<unsigned long long>(v));
+    }
+  }
   // v with `decimals` fixed decimals, as std::to_chars(fixed, decimals) writes it; or the shortest
   // exact form when decimals < 0. A v within 1e-6 of the decimal grid (the frames' scaled
   // integers) is written from its integer k = round(v * 10^decimals): the same digits, faster.
@@ -294,7 +336,8 @@ class Cursor {
     if (decimals >= 0 && decimals <= 4) {
       const double scaled = v * kScale[decimals];
       if (std::fabs(scaled) < 1e15) {
-        const auto k = std::llround(scaled);
+        // The nearest integer (ties aside, which the 1e-6 test below refuses anyway).
+        const auto k = static_cast<long long>(scaled < 0 ? scaled - 0.5 : scaled + 0.5);
         if (std::fabs(scaled - static_cast<double>(k)) < 1e-6 && !(k == 0 && std::signbit(v))) {
           fixed(k, decimals);
           return;
@@ -304,179 +347,222 @@ class Cursor {
     p_ = decimals < 0 ? std::to_chars(p_, p_ + 48, v).ptr
                       : std::to_chars(p_, p_ + 48, v, std::chars_format::fixed, decimals).ptr;
   }
+  // "1700000000.000100": the log's seconds and microseconds, exactly (time_us >= 0).
+  void time(std::int64_t time_us) {
+    unsigned_integer(static_cast<unsigned long long>(time_us / 1000000));
+    put('.');
+    const auto us = static_cast<unsigned>(time_us % 1000000);
+    pair(us / 10000);
+    pair(us / 100 % 100);
+    pair(us % 100);
+  }
   char* end() const { return p_; }
 
  private:
-  // k / 10^decimals in fixed notation, "-0.05" for k = -5, decimals = 2.
+  void pair(unsigned v) {
+    std::memcpy(p_, &kDigitPairs[2 * v], 2);
+    p_ += 2;
+  }
+  void unsigned_integer(unsigned long long v) {
+    if (v < 10) {
+      put(static_cast<char>('0' + v));
+    } else if (v < 100) {
+      pair(static_cast<unsigned>(v));
+    } else if (v < 1000) {
+      put(static_cast<char>('0' + v / 100));
+      pair(static_cast<unsigned>(v % 100));
+    } else {
+      p_ = std::to_chars(p_, p_ + 24, v).ptr;
+    }
+  }
+  // k / 10^decimals in fixed notation, "-0.05" for k = -5, decimals = 2 (0 <= decimals <= 4).
   void fixed(long long k, int decimals) {
+    static constexpr unsigned kDiv[] = {1, 10, 100, 1000, 10000};
+    auto u = static_cast<unsigned long long>(k);
     if (k < 0) {
       put('-');
-      k = -k;
+      u = 0ull - u;
     }
-    long long div = 1;
-    for (int i = 0; i < decimals; ++i) div *= 10;
-    long long frac = k % div;
-    p_ = std::to_chars(p_, p_ + 24, k / div).ptr;
-    if (decimals == 0) return;
-    put('.');
-    for (int i = decimals - 1; i >= 0; --i) {
-      p_[i] = static_cast<char>('0' + frac % 10);
-      frac /= 10;
+    const auto div = kDiv[decimals];
+    const auto frac = static_cast<unsigned>(u % div);
+    unsigned_integer(u / div);
+    switch (decimals) {
+      case 1:
+        put('.');
+        put(static_cast<char>('0' + frac));
+        break;
+      case 2:
+        put('.');
+        pair(frac);
+        break;
+      case 3:
+        put('.');
+        put(static_cast<char>('0' + frac / 100));
+        pair(frac % 100);
+        break;
+      case 4:
+        put('.');
+        pair(frac / 100);
+        pair(frac % 100);
+        break;
+      default:
+        break;
     }
-    p_ += decimals;
   }
   char* p_;
 };
 
 // Writes name/value pairs as JSON members (",\"name\":value") or CSV pairs ("name=value;").
+template <bool Json>
 class Fields {
  public:
-  Fields(Cursor& out, bool json) : out_(out), json_(json) {}
+  explicit Fields(Cursor& out) : out_(out) {}
 
-  void integer(std::string_view name, long long v) {
+  template <std::size_t N>
+  void integer(const Key<N>& name, long long v) {
     key(name);
     out_.integer(v);
   }
   // A value with `decimals` fixed decimals (the frame's resolution), or the shortest exact form
   // when decimals < 0.
-  void number(std::string_view name, double v, int decimals) {
+  template <std::size_t N>
+  void number(const Key<N>& name, double v, int decimals) {
     key(name);
     out_.number(v, decimals);
   }
-  void optional(std::string_view name, const std::optional<double>& v, int decimals) {
-    if (v) return number(name, *v, decimals);
+  template <std::size_t N>
+  void optional(const Key<N>& name, const std::optional<double>& v, int decimals) {
     key(name);
-    if (json_) out_.put("null");
+    if (v)
+      out_.number(*v, decimals);
+    else if (Json)
+      out_.put(std::string_view("null"));
   }
-  void flag(std::string_view name) {
+  template <std::size_t N>
+  void flag(const Key<N>& name) {
     key(name);
-    out_.put(json_ ? "true" : "1");
-  }
-  void text(std::string_view name, std::string_view v) {
-    key(name);
-    if (json_) out_.put('"');
-    out_.put(v);
-    if (json_) out_.put('"');
+    out_.put(Json ? std::string_view("true") : std::string_view("1"));
   }
   // Starts a JSON array member or a CSV value list.
-  void open_list(std::string_view name) {
+  template <std::size_t N>
+  void open_list(const Key<N>& name) {
     key(name);
-    if (json_) out_.put('[');
+    if (Json) out_.put('[');
     first_in_list_ = true;
   }
   void list_item(const J::Dtc& dtc) {
-    if (!first_in_list_) out_.put(json_ ? ',' : '/');
+    if (!first_in_list_) out_.put(Json ? ',' : '/');
     first_in_list_ = false;
-    if (json_) out_.put("{\"spn\":");  // CSV: spn:fmi:occurrence
+    if (Json) out_.put(std::string_view("{\"spn\":"));  // CSV: spn:fmi:occurrence
     out_.integer(dtc.spn);
-    out_.put(json_ ? ",\"fmi\":" : ":");
+    out_.put(Json ? std::string_view(",\"fmi\":") : std::string_view(":"));
     out_.integer(dtc.fmi);
-    out_.put(json_ ? ",\"occurrence\":" : ":");
+    out_.put(Json ? std::string_view(",\"occurrence\":") : std::string_view(":"));
     out_.integer(dtc.occurrence);
-    if (json_) out_.put('}');
+    if (Json) out_.put('}');
   }
   void close_list() {
-    if (json_) out_.put(']');
+    if (Json) out_.put(']');
   }
 
  private:
-  void key(std::string_view name) {
-    if (json_) {
-      out_.put(",\"");
-      out_.put(name);
-      out_.put("\":");
+  template <std::size_t N>
+  void key(const Key<N>& name) {
+    if constexpr (Json) {
+      out_.put(name.json);
     } else {
-      if (!first_) out_.put(';');
-      out_.put(name);
-      out_.put('=');
+      const std::size_t skip = first_ ? 1 : 0;
+      out_.put(std::string_view(name.csv.data() + skip, N + 1 - skip));
+      first_ = false;
     }
-    first_ = false;
   }
   Cursor& out_;
-  bool json_;
   bool first_ = true;
   bool first_in_list_ = true;
 };
 
-void append_signals(Fields& w, const Decoded& d) {
+template <bool Json>
+void append_signals(Fields<Json>& w, const Decoded& d) {
   if (!d.valid) return;
   switch (d.kind) {
     case FrameKind::kTilt:
-      w.number("pitch_deg", d.tilt.pitch_deg, 2);
-      w.number("roll_deg", d.tilt.roll_deg, 2);
-      w.integer("status", d.tilt.status);
-      w.integer("counter", d.tilt.counter);
+      w.number(Key("pitch_deg"), d.tilt.pitch_deg, 2);
+      w.number(Key("roll_deg"), d.tilt.roll_deg, 2);
+      w.integer(Key("status"), d.tilt.status);
+      w.integer(Key("counter"), d.tilt.counter);
       break;
     case FrameKind::kAccel:
-      w.number("ax_g", d.accel.ax_g, 4);
-      w.number("ay_g", d.accel.ay_g, 4);
-      w.number("az_g", d.accel.az_g, 4);
-      w.optional("temperature_c", d.accel.temperature_c, 2);
+      w.number(Key("ax_g"), d.accel.ax_g, 4);
+      w.number(Key("ay_g"), d.accel.ay_g, 4);
+      w.number(Key("az_g"), d.accel.az_g, 4);
+      w.optional(Key("temperature_c"), d.accel.temperature_c, 2);
       break;
     case FrameKind::kRaw:
-      w.integer("ax_lsb", d.raw.ax_lsb);
-      w.integer("ay_lsb", d.raw.ay_lsb);
-      w.integer("az_lsb", d.raw.az_lsb);
-      w.integer("counter", d.raw.sample_counter);
+      w.integer(Key("ax_lsb"), d.raw.ax_lsb);
+      w.integer(Key("ay_lsb"), d.raw.ay_lsb);
+      w.integer(Key("az_lsb"), d.raw.az_lsb);
+      w.integer(Key("counter"), d.raw.sample_counter);
       break;
     case FrameKind::kAlarm:
-      w.integer("bits", d.alarm.bits);
-      w.number("pitch_deg", d.alarm.pitch_deg, 2);
-      w.number("roll_deg", d.alarm.roll_deg, 2);
-      w.integer("counter", d.alarm.counter);
+      w.integer(Key("bits"), d.alarm.bits);
+      w.number(Key("pitch_deg"), d.alarm.pitch_deg, 2);
+      w.number(Key("roll_deg"), d.alarm.roll_deg, 2);
+      w.integer(Key("counter"), d.alarm.counter);
       break;
     case FrameKind::kSsi2: {
       const auto& s = d.ssi2;
-      w.optional("pitch_deg", s.pitch_deg, -1);  // 1/32768 deg: exact in binary
-      if (s.pitch_error) w.flag("pitch_error");
-      w.optional("roll_deg", s.roll_deg, -1);
-      if (s.roll_error) w.flag("roll_error");
-      w.integer("pitch_compensation", static_cast<int>(s.pitch_compensation));
-      w.integer("pitch_merit", static_cast<int>(s.pitch_merit));
-      w.integer("roll_compensation", static_cast<int>(s.roll_compensation));
-      w.integer("roll_merit", static_cast<int>(s.roll_merit));
-      w.optional("latency_ms", s.latency_ms, 1);
+      w.optional(Key("pitch_deg"), s.pitch_deg, -1);  // 1/32768 deg: exact in binary
+      if (s.pitch_error) w.flag(Key("pitch_error"));
+      w.optional(Key("roll_deg"), s.roll_deg, -1);
+      if (s.roll_error) w.flag(Key("roll_error"));
+      w.integer(Key("pitch_compensation"), static_cast<int>(s.pitch_compensation));
+      w.integer(Key("pitch_merit"), static_cast<int>(s.pitch_merit));
+      w.integer(Key("roll_compensation"), static_cast<int>(s.roll_compensation));
+      w.integer(Key("roll_merit"), static_cast<int>(s.roll_merit));
+      w.optional(Key("latency_ms"), s.latency_ms, 1);
       break;
     }
     case FrameKind::kSsi: {
       const auto& s = d.ssi;
-      w.optional("pitch_deg", s.pitch_deg, 3);
-      if (s.pitch_error) w.flag("pitch_error");
-      w.optional("roll_deg", s.roll_deg, 3);
-      if (s.roll_error) w.flag("roll_error");
-      w.optional("pitch_rate_deg_s", s.pitch_rate_deg_s, 3);
-      if (s.pitch_rate_error) w.flag("pitch_rate_error");
-      w.integer("pitch_merit", static_cast<int>(s.pitch_merit));
-      w.integer("roll_merit", static_cast<int>(s.roll_merit));
-      w.integer("pitch_rate_merit", static_cast<int>(s.pitch_rate_merit));
-      w.integer("compensation", static_cast<int>(s.compensation));
-      w.optional("latency_ms", s.latency_ms, 1);
+      w.optional(Key("pitch_deg"), s.pitch_deg, 3);
+      if (s.pitch_error) w.flag(Key("pitch_error"));
+      w.optional(Key("roll_deg"), s.roll_deg, 3);
+      if (s.roll_error) w.flag(Key("roll_error"));
+      w.optional(Key("pitch_rate_deg_s"), s.pitch_rate_deg_s, 3);
+      if (s.pitch_rate_error) w.flag(Key("pitch_rate_error"));
+      w.integer(Key("pitch_merit"), static_cast<int>(s.pitch_merit));
+      w.integer(Key("roll_merit"), static_cast<int>(s.roll_merit));
+      w.integer(Key("pitch_rate_merit"), static_cast<int>(s.pitch_rate_merit));
+      w.integer(Key("compensation"), static_cast<int>(s.compensation));
+      w.optional(Key("latency_ms"), s.latency_ms, 1);
       break;
     }
     case FrameKind::kDm1:
-      w.integer("mil", d.dm1.lamps.mil);
-      w.integer("red_stop", d.dm1.lamps.red_stop);
-      w.integer("amber_warning", d.dm1.lamps.amber_warning);
-      w.integer("protect", d.dm1.lamps.protect);
-      w.open_list("dtcs");
+      w.integer(Key("mil"), d.dm1.lamps.mil);
+      w.integer(Key("red_stop"), d.dm1.lamps.red_stop);
+      w.integer(Key("amber_warning"), d.dm1.lamps.amber_warning);
+      w.integer(Key("protect"), d.dm1.lamps.protect);
+      w.open_list(Key("dtcs"));
       for (const auto& dtc : d.dm1.dtcs) w.list_item(dtc);
       w.close_list();
       break;
   }
 }
 
-// "1700000000.000100": the log's seconds and microseconds, exactly.
-void put_time(Cursor& out, std::int64_t time_us) {
-  out.integer(time_us / 1000000);
-  out.put('.');
-  char digits[6];
-  auto us = static_cast<int>(time_us % 1000000);
-  for (int i = 5; i >= 0; --i) {
-    digits[i] = static_cast<char>('0' + us % 10);
-    us /= 10;
-  }
-  out.put(std::string_view(digits, 6));
-}
+// The names of the kinds and verdicts (to_string) with their lengths, and as whole JSON members.
+constexpr std::array<std::string_view, kFrameKinds> kKindNames = {"Tilt", "Accel", "Raw", "Alarm",
+                                                                  "SSI2", "SSI",   "DM1"};
+constexpr std::array<std::string_view, kFrameKinds> kKindJson = {
+    R"(,"frame":"Tilt")", R"(,"frame":"Accel")", R"(,"frame":"Raw")", R"(,"frame":"Alarm")",
+    R"(,"frame":"SSI2")", R"(,"frame":"SSI")",   R"(,"frame":"DM1")"};
+constexpr std::array<std::string_view, 6> kE2eNames = {"",     "ok",       "crc",
+                                                       "lost", "repeated", "malformed"};
+constexpr std::array<std::string_view, 6> kE2eJson = {"",
+                                                      R"(,"e2e":"ok")",
+                                                      R"(,"e2e":"crc")",
+                                                      R"(,"e2e":"lost")",
+                                                      R"(,"e2e":"repeated")",
+                                                      R"(,"e2e":"malformed")"};
 
 // True when `text` needs no escape in JSON, nor quotes in CSV (the usual interface name).
 bool plain(std::string_view text) {
@@ -485,109 +571,124 @@ bool plain(std::string_view text) {
   return true;
 }
 
-// Appends `text` with the JSON (or CSV, doubling '"') escapes; CSV quotes it when needed.
-void append_escaped(std::string& out, std::string_view text, bool json) {
+// Writes `text` with the JSON (or CSV, doubling '"') escapes; CSV quotes it when needed. At most
+// 6 bytes per character and 2 quotes.
+void put_escaped(Cursor& out, std::string_view text, bool json) {
   if (!json) {
     if (text.find_first_of(",\"\r\n") == std::string_view::npos) {
-      out += text;
+      out.put(text);
       return;
     }
-    out += '"';
+    out.put('"');
     for (char c : text) {
-      if (c == '"') out += '"';
-      out += c;
+      if (c == '"') out.put('"');
+      out.put(c);
     }
-    out += '"';
+    out.put('"');
     return;
   }
-  out += '"';
+  out.put('"');
   for (char c : text) {
     const auto u = static_cast<unsigned char>(c);
     if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
+      out.put('\\');
+      out.put(c);
     } else if (u < 0x20) {
       static constexpr char kHex[] = "0123456789abcdef";
-      out += "\\u00";
-      out += kHex[u >> 4];
-      out += kHex[u & 0xF];
+      out.put(std::string_view("\\u00"));
+      out.put(kHex[u >> 4]);
+      out.put(kHex[u & 0xF]);
     } else {
-      out += c;
+      out.put(c);
     }
   }
-  out += '"';
+  out.put('"');
 }
 
-// Writes the interface into the line (short and plain: the usual case) or, escaped, straight to
-// `out` after what the line holds so far; the cursor then starts over at `line`.
-void put_iface(std::string& out, char* line, Cursor& c, std::string_view iface, bool json) {
+// Writes the interface: short and plain (the usual case) as it is, otherwise escaped.
+void put_iface(Cursor& c, std::string_view iface, bool json) {
   if (iface.size() <= 64 && plain(iface)) {
     if (json) c.put('"');
     c.put(iface);
     if (json) c.put('"');
     return;
   }
-  out.append(line, c.end());
-  append_escaped(out, iface, json);
-  c = Cursor(line);
+  put_escaped(c, iface, json);
+}
+
+// Appends what write(p) writes to `out` (room for line_bytes_max bytes made first).
+template <typename Write>
+void append_with(std::string& out, std::string_view iface, Write write) {
+  const std::size_t at = out.size();
+  out.resize(at + line_bytes_max(iface));
+  char* const end = write(out.data() + at);
+  out.resize(static_cast<std::size_t>(end - out.data()));
 }
 
 }  // namespace
 
-void append_json(std::string& out, const LogStamp& stamp, const Decoded& d) {
-  char line[kLineMax];
-  Cursor c(line);
-  c.put("{\"time\":");
-  put_time(c, stamp.time_us);
-  c.put(",\"iface\":");
-  put_iface(out, line, c, stamp.iface, true);
-  Fields w(c, true);
-  w.integer(is_j1939(d.kind) ? "sa" : "node", d.address);
-  w.text("frame", to_string(d.kind));
-  if (d.e2e != E2e::kNone) w.text("e2e", to_string(d.e2e));
-  if (d.e2e == E2e::kLost) w.integer("lost", d.lost);
-  if (d.error) w.text("error", P::to_string(*d.error));
+std::size_t line_bytes_max(std::string_view iface) {
+  return kLineMax + 6 * iface.size();
+}
+
+char* write_json(char* p, const LogStamp& stamp, const Decoded& d) {
+  Cursor c(p);
+  c.put(std::string_view("{\"time\":"));
+  c.time(stamp.time_us);
+  c.put(std::string_view(",\"iface\":"));
+  put_iface(c, stamp.iface, true);
+  Fields<true> w(c);
+  if (is_j1939(d.kind))
+    w.integer(Key("sa"), d.address);
+  else
+    w.integer(Key("node"), d.address);
+  c.put(kKindJson[static_cast<std::size_t>(d.kind)]);
+  c.put(kE2eJson[static_cast<std::size_t>(d.e2e)]);
+  if (d.e2e == E2e::kLost) w.integer(Key("lost"), d.lost);
+  if (d.error) {
+    c.put(std::string_view(",\"error\":\""));
+    c.put(std::string_view(P::to_string(*d.error)));
+    c.put('"');
+  }
   append_signals(w, d);
-  c.put("}\n");
-  out.append(line, c.end());
+  c.put(std::string_view("}\n"));
+  return c.end();
+}
+
+void append_json(std::string& out, const LogStamp& stamp, const Decoded& d) {
+  append_with(out, stamp.iface, [&](char* p) { return write_json(p, stamp, d); });
 }
 
 std::string_view csv_header() {
   return "time,iface,node,sa,frame,e2e,lost,error,signals\n";
 }
 
-void append_csv(std::string& out, const LogStamp& stamp, const Decoded& d) {
-  char line[kLineMax];
-  Cursor c(line);
-  put_time(c, stamp.time_us);
+char* write_csv(char* p, const LogStamp& stamp, const Decoded& d) {
+  Cursor c(p);
+  c.time(stamp.time_us);
   c.put(',');
-  put_iface(out, line, c, stamp.iface, false);
+  put_iface(c, stamp.iface, false);
   c.put(',');
   if (is_j1939(d.kind)) c.put(',');
   c.integer(d.address);
   if (!is_j1939(d.kind)) c.put(',');
   c.put(',');
-  c.put(to_string(d.kind));
+  c.put(kKindNames[static_cast<std::size_t>(d.kind)]);
   c.put(',');
-  c.put(to_string(d.e2e));
+  c.put(kE2eNames[static_cast<std::size_t>(d.e2e)]);
   c.put(',');
   if (d.e2e == E2e::kLost) c.integer(d.lost);
   c.put(',');
-  if (d.error) {
-    const std::string_view error = P::to_string(*d.error);
-    if (error.find_first_of(",\"\r\n") == std::string_view::npos) {
-      c.put(error);
-    } else {
-      out.append(line, c.end());
-      append_escaped(out, error, false);
-      c = Cursor(line);
-    }
-  }
+  if (d.error) put_escaped(c, P::to_string(*d.error), false);
   c.put(',');
-  Fields w(c, false);
+  Fields<false> w(c);
   append_signals(w, d);
   c.put('\n');
-  out.append(line, c.end());
+  return c.end();
+}
+
+void append_csv(std::string& out, const LogStamp& stamp, const Decoded& d) {
+  append_with(out, stamp.iface, [&](char* p) { return write_csv(p, stamp, d); });
 }
 
 }  // namespace inclino::gateway

@@ -15,6 +15,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -108,13 +109,21 @@ struct LogLine {
 // what parse_candump gives.
 bool parse_candump_fast(std::string_view text, LogLine& out);
 
-// Appends one JSON object and a newline, e.g.
+// The most bytes write_json or write_csv writes for a frame logged on `iface`.
+std::size_t line_bytes_max(std::string_view iface);
+// Writes one JSON object and a newline at `p` (room for line_bytes_max(stamp.iface) bytes) and
+// returns its end, e.g.
 // {"time":1700000000.000100,"iface":"vcan0","node":1,"frame":"Tilt","e2e":"ok",
 //  "pitch_deg":12.34,"roll_deg":-5.67,"status":1,"counter":3}
+// Times are >= 0 (the parsers give no other).
+char* write_json(char* p, const LogStamp& stamp, const Decoded& d);
+// Appends what write_json writes to `out`.
 void append_json(std::string& out, const LogStamp& stamp, const Decoded& d);
 // The CSV header line (with its newline): time,iface,node,sa,frame,e2e,lost,error,signals
 std::string_view csv_header();
-// Appends one CSV line; `signals` is name=value pairs joined by ';'.
+// Writes one CSV line at `p` as write_json does; `signals` is name=value pairs joined by ';'.
+char* write_csv(char* p, const LogStamp& stamp, const Decoded& d);
+// Appends what write_csv writes to `out`.
 void append_csv(std::string& out, const LogStamp& stamp, const Decoded& d);
 
 // Frames and wire bits of a log, per stream and in all, for `decode --stats`.

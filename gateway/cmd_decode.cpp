@@ -1,8 +1,9 @@
 // `decode --log FILE [--dbc FILE] [--json|--csv] [--stats] [--out FILE]`: decode a candump -L
-// log offline. Streams the log in 1 MiB blocks (never the whole file), parses the usual line
-// form with gateway/decode.hpp's fast path (protocol/candump.hpp for the rest), decodes each
-// inclino frame straight into one reused output buffer, writes it out in 256 KiB blocks. --stats
-// writes only the bus summary at the end (gateway/decode_stats.cpp).
+// log offline. Streams the log in 1 MiB blocks (never the whole file); the lines of the usual
+// form are parsed in place up to their newline by gateway/decode.hpp's fast path, the others
+// split at their newline and parsed by protocol/candump.hpp. Each inclino frame is decoded and
+// written straight into one reused output buffer, written out in 256 KiB blocks. --stats writes
+// only the bus summary at the end (gateway/decode_stats.cpp).
 #include <unistd.h>
 
 #include <cerrno>
@@ -90,9 +91,8 @@ class Decoder {
     if (text.empty()) return;
     LogLine parsed;
     if (!parse_candump_fast(text, parsed)) {
-      // The interface name fits the string's inline buffer: no allocation per line.
-      slow_ = protocol::parse_candump(text);
-      if (!slow_) {
+      const auto slow = protocol::parse_candump_view(text);
+      if (!slow) {
         if (is_fd_line(text)) {
           ++other_;
         } else {
@@ -101,8 +101,25 @@ class Decoder {
         }
         return;
       }
-      parsed = LogLine{{slow_->time_us, slow_->iface}, slow_->frame};
+      parsed = LogLine{{slow->time_us, slow->iface}, slow->frame};
     }
+    frame(parsed);
+  }
+
+  // Decodes the lines from p on that parse_candump_fast_line takes (whole lines of the common
+  // form before `end`); the address of the first line it left (for line()).
+  const char* common_lines(const char* p, const char* end) {
+    LogLine parsed;
+    while (const char* nl = parse_candump_fast_line(p, end, parsed)) {
+      ++lines_;
+      frame(parsed);
+      p = nl + 1;
+    }
+    return p;
+  }
+
+  // A parsed line.
+  void frame(const LogLine& parsed) {
     if (o_.stats) stats_.add(parsed.frame, parsed.stamp.time_us);
     if (!decoder_.decode(parsed.frame, decoded_)) {
       ++other_;
@@ -215,9 +232,8 @@ class Decoder {
   LogDecoder decoder_;
   Decoded decoded_;
   LogStats stats_;
-  std::optional<protocol::CandumpLine> slow_;  // a line the fast path left to parse_candump
-  std::vector<char> buffer_;                   // the output lines are written into it, straight
-  std::size_t used_ = 0;                       // bytes of buffer_ not written out yet
+  std::vector<char> buffer_;  // the output lines are written into it, straight
+  std::size_t used_ = 0;      // bytes of buffer_ not written out yet
   std::uint64_t lines_ = 0, frames_ = 0, other_ = 0, malformed_ = 0, first_malformed_ = 0;
   bool write_failed_ = false;
   bool progress_ = false, shown_progress_ = false;
@@ -237,6 +253,11 @@ bool read_lines(std::FILE* in, Decoder& d) {
     have += n;
     std::size_t start = 0;
     while (start < have) {
+      if (!skipping) {
+        start = static_cast<std::size_t>(d.common_lines(buf.data() + start, buf.data() + have) -
+                                         buf.data());
+        if (start == have) break;
+      }
       const void* nl = std::memchr(buf.data() + start, '\n', have - start);
       if (nl == nullptr) break;
       const auto end = static_cast<std::size_t>(static_cast<const char*>(nl) - buf.data());

@@ -227,47 +227,61 @@ int hex_at(const char* p) {
 
 }  // namespace
 
-bool parse_candump_fast(std::string_view text, LogLine& out) {
-  const char* p = text.data();
-  const char* const end = p + text.size();
-  if (text.size() < 16 || *p++ != '(') return false;
+namespace {
+
+// Parses "(SECS.USECS) IFACE ID#HEX" from p on as parse_candump_fast describes, up to the end of
+// the data (at most 8 bytes) and never past `end` or a newline; the end of what it parsed, or
+// nullptr.
+const char* parse_candump_prefix(const char* p, const char* const end, LogLine& out) {
+  if (end - p < 16 || *p++ != '(') return nullptr;
   std::int64_t secs = 0;
   const char* const secs_begin = p;
   while (p < end && *p >= '0' && *p <= '9') secs = secs * 10 + (*p++ - '0');
-  if (p == secs_begin || p - secs_begin > 12 || end - p < 8 || *p++ != '.') return false;
+  if (p == secs_begin || p - secs_begin > 12 || end - p < 8 || *p++ != '.') return nullptr;
   std::int64_t usecs = 0;
   for (int i = 0; i < 6; ++i, ++p) {
-    if (*p < '0' || *p > '9') return false;
+    if (*p < '0' || *p > '9') return nullptr;
     usecs = usecs * 10 + (*p - '0');
   }
-  if (*p++ != ')' || p == end || *p++ != ' ') return false;
+  if (*p++ != ')' || p == end || *p++ != ' ') return nullptr;
   const char* const iface = p;
-  while (p < end && *p != ' ') ++p;
-  if (p == iface || p == end) return false;
+  while (p < end && *p != ' ' && *p != '\n') ++p;
+  if (p == iface || p == end || *p != ' ') return nullptr;
   out.stamp.iface = std::string_view(iface, static_cast<std::size_t>(p - iface));
   ++p;
   std::uint32_t id = 0;
   const char* const id_begin = p;
   for (int v; p < end && (v = hex_at(p)) >= 0; ++p) id = (id << 4) | static_cast<std::uint32_t>(v);
   const auto id_digits = p - id_begin;
-  if (p == end || *p++ != '#' || (id_digits != 3 && id_digits != 8)) return false;
+  if (p == end || *p++ != '#' || (id_digits != 3 && id_digits != 8)) return nullptr;
   const bool extended = id_digits == 8;
-  if (id > (extended ? 0x1FFFFFFFu : 0x7FFu)) return false;
-  const auto data_chars = end - p;
-  if (data_chars % 2 != 0 || data_chars > 16) return false;
+  if (id > (extended ? 0x1FFFFFFFu : 0x7FFu)) return nullptr;
   P::CanFrame& f = out.frame;
   f.id = id;
   f.extended = extended;
   f.rtr = false;
-  f.dlc = static_cast<std::uint8_t>(data_chars / 2);
   f.data = {};
-  for (std::uint8_t i = 0; i < f.dlc; ++i, p += 2) {
+  std::uint8_t dlc = 0;
+  for (; dlc < 8 && end - p >= 2; ++dlc, p += 2) {
     const int hi = hex_at(p), lo = hex_at(p + 1);
-    if (hi < 0 || lo < 0) return false;
-    f.data[i] = static_cast<std::uint8_t>((hi << 4) | lo);
+    if ((hi | lo) < 0) break;
+    f.data[dlc] = static_cast<std::uint8_t>((hi << 4) | lo);
   }
+  f.dlc = dlc;
   out.stamp.time_us = secs * 1000000 + usecs;
-  return true;
+  return p;
+}
+
+}  // namespace
+
+bool parse_candump_fast(std::string_view text, LogLine& out) {
+  const char* const end = text.data() + text.size();
+  return parse_candump_prefix(text.data(), end, out) == end;
+}
+
+const char* parse_candump_fast_line(const char* p, const char* end, LogLine& out) {
+  const char* const q = parse_candump_prefix(p, end, out);
+  return q != nullptr && q < end && *q == '\n' ? q : nullptr;
 }
 
 namespace {

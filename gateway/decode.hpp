@@ -108,6 +108,10 @@ struct LogLine {
 // protocol::parse_candump (remote frames, odd forms, errors). Where it accepts a line, it gives
 // what parse_candump gives.
 bool parse_candump_fast(std::string_view text, LogLine& out);
+// The same for the line at p in a buffer ending at `end`, when that line is exactly the common
+// form and its newline follows the data: the newline's address (nullptr otherwise, `out` then
+// unspecified), so the caller need not look for it first.
+const char* parse_candump_fast_line(const char* p, const char* end, LogLine& out);
 
 // The most bytes write_json or write_csv writes for a frame logged on `iface`.
 std::size_t line_bytes_max(std::string_view iface);

@@ -44,9 +44,15 @@ std::string format_candump(const CandumpLine& line) {
 }
 
 std::optional<CandumpLine> parse_candump(std::string_view text) {
+  const auto view = parse_candump_view(text);
+  if (!view) return std::nullopt;
+  return CandumpLine{view->time_us, std::string(view->iface), view->frame};
+}
+
+std::optional<CandumpView> parse_candump_view(std::string_view text) {
   while (!text.empty() && (text.back() == '\n' || text.back() == '\r' || text.back() == ' '))
     text.remove_suffix(1);
-  CandumpLine line;
+  CandumpView line;
   if (text.size() < 4 || text.front() != '(') return std::nullopt;
   const auto close = text.find(')');
   const auto dot = text.find('.');
@@ -74,7 +80,7 @@ std::optional<CandumpLine> parse_candump(std::string_view text) {
   rest.remove_prefix(1);
   const auto space = rest.find(' ');
   if (space == std::string_view::npos || space == 0) return std::nullopt;
-  line.iface = std::string(rest.substr(0, space));
+  line.iface = rest.substr(0, space);
   rest = rest.substr(space + 1);
   const auto hash = rest.find('#');
   if (hash != 3 && hash != 8) return std::nullopt;

@@ -22,7 +22,16 @@ struct CandumpLine {
 // Formats one log line (without the newline).
 std::string format_candump(const CandumpLine& line);
 
+// One log line as parse_candump_view gives it: the interface is a view into the parsed text.
+struct CandumpView {
+  std::int64_t time_us = 0;  // microseconds since the Unix epoch
+  std::string_view iface;
+  CanFrame frame;
+};
+
 // Parses one log line; nullopt when it is not a well-formed classic CAN log line.
 std::optional<CandumpLine> parse_candump(std::string_view text);
+// Parses one log line as parse_candump does, without copying the interface name.
+std::optional<CandumpView> parse_candump_view(std::string_view text);
 
 }  // namespace inclino::protocol

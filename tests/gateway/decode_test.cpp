@@ -267,6 +267,51 @@ TEST(DecodeFastParse, AgreesWithParseCandumpOnMutatedLines) {
   EXPECT_GT(accepted, 50000);  // the unmutated and harmlessly mutated lines
 }
 
+// The full parser's view form (decode's path for the odd lines): the interface is a view into
+// the line itself, and remote frames and trailing CR/spaces are read as parse_candump reads them.
+TEST(DecodeFastParse, CandumpViewPointsIntoTheLine) {
+  const std::string text = "(1.000001) can-x 123#R \r";
+  const auto v = inclino::protocol::parse_candump_view(text);
+  ASSERT_TRUE(v.has_value());
+  EXPECT_EQ(v->time_us, 1000001);
+  EXPECT_EQ(v->iface, "can-x");
+  EXPECT_EQ(v->iface.data(), text.data() + 11);
+  EXPECT_TRUE(v->frame.rtr);
+  EXPECT_EQ(v->frame.id, 0x123u);
+  EXPECT_FALSE(inclino::protocol::parse_candump_view("(1.000001) can-x 123#ABC").has_value());
+}
+
+// In a buffer: each line of the common form up to its newline; a line it leaves (a CR before the
+// newline, no newline yet, a newline inside the interface) gives nullptr.
+TEST(DecodeFastParse, LineInABufferEndsAtItsNewline) {
+  const std::string buf =
+      "(1.000001) vcan0 181#D204C9FD010300B4\n(2.000002) can1 0CF02980#0040\n(3.000003) v 123#00";
+  const char* const end = buf.data() + buf.size();
+  LogLine l;
+  const char* nl = inclino::gateway::parse_candump_fast_line(buf.data(), end, l);
+  ASSERT_EQ(nl, buf.data() + buf.find('\n'));
+  EXPECT_EQ(l.stamp.time_us, 1000001);
+  EXPECT_EQ(l.stamp.iface, "vcan0");
+  EXPECT_EQ(l.frame.dlc, 8);
+  EXPECT_EQ(l.frame.data[7], 0xB4);
+  nl = inclino::gateway::parse_candump_fast_line(nl + 1, end, l);
+  ASSERT_EQ(nl, buf.data() + buf.rfind('\n'));
+  EXPECT_EQ(l.stamp.iface, "can1");
+  EXPECT_EQ(l.frame.id, 0x0CF02980u);
+  EXPECT_EQ(l.frame.dlc, 2);
+  EXPECT_EQ(l.frame.data[1], 0x40);
+  // The last line has no newline yet (the next read may continue it).
+  EXPECT_EQ(inclino::gateway::parse_candump_fast_line(nl + 1, end, l), nullptr);
+  for (const std::string text :
+       {"(1.000000) vcan0 181#00\r\n", "(1.000000) vcan0 181#00 \n", "(1.000000) vcan0 181#0\n",
+        "(1.000000) vc\nan0 181#00\n(2.000000) x 181#00\n", "(1.000000) vcan0 181#R\n",
+        "(1.000000) vcan0 181#001122334455667788\n"}) {
+    EXPECT_EQ(inclino::gateway::parse_candump_fast_line(text.data(), text.data() + text.size(), l),
+              nullptr)
+        << text;
+  }
+}
+
 // ---- --stats: the bus summary. Frame bits: 8-byte standard 135 worst / 111 nominal, 8-byte
 // extended 160 / 131, 1-byte standard 65 / 55 (protocol/bus_load.hpp's fields, by hand).
 
@@ -491,6 +536,34 @@ TEST_F(DecodeStatsCli, TextHasTheLoadPerBitRateAndTheStreams) {
 
 TEST_F(DecodeStatsCli, StatsAndCsvAreExclusive) {
   EXPECT_EQ(run_decode("--log " + log_ + " --stats --csv").status, inclino::gateway::kExitUsage);
+}
+
+// An interface too long for the plain path is escaped as JSON wants (at line_bytes_max's bound),
+// a CRLF line goes through the full parser, and a line of 1 MiB is counted as malformed.
+TEST_F(DecodeCli, LongInterfaceCrlfAndOverlongLine) {
+  {
+    std::ofstream f(log_, std::ios::binary);
+    f << "(1700000000.000100) " << std::string(100, 'q') << "\"x 181#D204C9FD010300B4\n"
+      << "(1700000000.010100) vcan0 181#D204C9FD0104004D\r\n"
+      << std::string(1 << 20, 'z') << "\n"
+      << "(1700000000.030100) vcan0 181#D204C9FD01070099";  // no newline at the end
+  }
+  const auto r = run_decode("--log " + log_);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto l = lines_of(r.out);
+  ASSERT_EQ(l.size(), 3u) << r.out;
+  EXPECT_EQ(l[0], R"({"time":1700000000.000100,"iface":")" + std::string(100, 'q') +
+                      R"(\"x","node":1,"frame":"Tilt","e2e":"ok","pitch_deg":12.34,)"
+                      R"("roll_deg":-5.67,"status":1,"counter":3})");
+  EXPECT_EQ(l[1], R"({"time":1700000000.010100,"iface":"vcan0","node":1,"frame":"Tilt","e2e":"ok",)"
+                  R"("pitch_deg":12.34,"roll_deg":-5.67,"status":1,"counter":4})");
+  EXPECT_EQ(l[2],
+            R"({"time":1700000000.030100,"iface":"vcan0","node":1,"frame":"Tilt","e2e":"lost",)"
+            R"("lost":2,"pitch_deg":12.34,"roll_deg":-5.67,"status":1,"counter":7})");
+  EXPECT_NE(r.err.find("4 lines, 3 inclino frames, 0 other frames skipped, 1 malformed lines "
+                       "skipped (first: line 3)"),
+            std::string::npos)
+      << r.err;
 }
 
 TEST(DecodeCliHelp, HelpHasExamples) {

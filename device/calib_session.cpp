@@ -30,6 +30,45 @@ void CalibSession::start(const DeviceConfig& config, std::uint32_t token, std::i
   staged_mask_ = 0;
   window_ = {};
   closed_.reset();
+  raw_divider_ = 1;
+  raw_phase_ = 0;
+  quiet_ = 0;
+  block_sum_ = {};
+  block_count_ = 0;
+}
+
+P::Status CalibSession::set_raw_divider(std::uint8_t n) {
+  if (!active()) return P::Error::kDeviceState;
+  raw_divider_ = n < 1 ? 1 : n;
+  raw_phase_ = 0;  // a new block starts with the next sample
+  block_sum_ = {};
+  block_count_ = 0;
+  return P::Ok{};
+}
+
+std::optional<std::array<std::int16_t, 3>> CalibSession::raw_block(const std::int16_t (&lsb)[3],
+                                                                   bool ok) {
+  if (ok) {
+    for (int i = 0; i < 3; ++i) block_sum_[i] += lsb[i];
+    ++block_count_;
+  }
+  if (++raw_phase_ < raw_divider_) return std::nullopt;
+  raw_phase_ = 0;
+  if (block_count_ == 0) return std::nullopt;
+  std::array<std::int16_t, 3> mean{};
+  for (int i = 0; i < 3; ++i) {  // round half away from zero, in integers
+    const std::int32_t s = block_sum_[i], m = block_count_;
+    mean[i] = static_cast<std::int16_t>(s >= 0 ? (2 * s + m) / (2 * m) : -((-2 * s + m) / (2 * m)));
+  }
+  block_sum_ = {};
+  block_count_ = 0;
+  return mean;
+}
+
+P::Status CalibSession::set_quiet(std::uint8_t mask) {
+  if (!active()) return P::Error::kDeviceState;
+  quiet_ = mask;
+  return P::Ok{};
 }
 
 std::uint8_t CalibSession::record_raw(std::int16_t ax_lsb, std::int16_t ay_lsb,
@@ -94,6 +133,11 @@ bool CalibSession::end(DeviceConfig& config) {
   state_ = SessionState::kIdle;
   staged_mask_ = 0;
   closed_.reset();
+  raw_divider_ = 1;  // the session's bus settings end with it
+  raw_phase_ = 0;
+  quiet_ = 0;
+  block_sum_ = {};
+  block_count_ = 0;
   if (saved_of(config) == start_) return false;
   config.calibration = start_.calibration;
   config.user_calibration = start_.user_calibration;

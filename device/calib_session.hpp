@@ -12,6 +12,14 @@
 // feed the watchdog: a master polling 0x1000 does not keep a dead gateway's session alive.
 //
 // A commit is also possible outside a session (the twelve staged values, then 0x2100:14).
+//
+// Bus settings of the session (0x2200:5, :6), for a fixture of many units on one bus: one Raw
+// frame every n samples (n = raw_divider, 1..100) carrying their mean, a boxcar decimator:
+//   raw_k = round( (1/m) * sum of the m good samples of the k-th block of n ),  m <= n
+// (no frame for a block without a good sample), so a capture's mean loses nothing and each
+// frame's noise falls by sqrt(n); and the Tilt and Accel TPDOs paused (quiet mask bit 0, bit 1).
+// Both go back to 1 and 0 when the session ends, however it ends (stop, store, watchdog), so a
+// gateway that dies leaves nothing changed. The Alarm TPDO is never paused.
 #pragma once
 
 #include <array>
@@ -70,6 +78,17 @@ class CalibSession {
   // 0x2200:3 = token: closes the open window (it becomes closed_window()) and opens the next;
   // kOutOfRange for another token, kDeviceState when idle.
   protocol::Status close_window(std::uint32_t token);
+  // 0x2200:5 = n: Raw every n-th sample from the next one on (1..100, the table's range);
+  // kDeviceState when idle.
+  protocol::Status set_raw_divider(std::uint8_t n);
+  std::uint8_t raw_divider() const { return raw_divider_; }
+  // Called once per sample while the session streams (`ok`: a good sample): the Raw frame's
+  // values when this sample ends a block of raw_divider samples, else nullopt.
+  std::optional<std::array<std::int16_t, 3>> raw_block(const std::int16_t (&lsb)[3], bool ok);
+  // 0x2200:6 = mask: bit 0 pauses the Tilt TPDO, bit 1 the Accel TPDO while the session runs;
+  // kDeviceState when idle.
+  protocol::Status set_quiet(std::uint8_t mask);
+  std::uint8_t quiet() const { return active() ? quiet_ : 0; }
   // The last closed window of this session (0x2200:4), or none yet.
   const std::optional<crypto::RawWindow>& closed_window() const { return closed_; }
 
@@ -94,6 +113,9 @@ class CalibSession {
   std::optional<crypto::RawWindow> closed_;
   std::uint32_t token_ = 0;
   std::int64_t last_fed_us_ = 0;
+  std::uint8_t raw_divider_ = 1, raw_phase_ = 0, quiet_ = 0;
+  std::array<std::int32_t, 3> block_sum_{};  // the good samples of the block so far
+  int block_count_ = 0;
 };
 
 }  // namespace inclino::device

@@ -224,11 +224,15 @@ void Device::publish_locked(bool ok, std::int64_t now_us) {
   p.accel.ay_g = out.accel_g.y();
   p.accel.az_g = out.accel_g.z();
   p.accel.temperature_c = out.temperature_c;
-  if (s.session.active() && ok && s.nmt.pdo_allowed()) {
+  // A session's Raw: every sample, or the mean of each block of 0x2200:5 samples.
+  const auto block =
+      s.session.active() ? s.session.raw_block(s.snapshot.raw_lsb, ok) : std::nullopt;
+  p.paused = s.session.quiet();
+  if (block && s.nmt.pdo_allowed()) {
     P::Raw raw;
-    raw.ax_lsb = s.snapshot.raw_lsb[0];
-    raw.ay_lsb = s.snapshot.raw_lsb[1];
-    raw.az_lsb = s.snapshot.raw_lsb[2];
+    raw.ax_lsb = (*block)[0];
+    raw.ay_lsb = (*block)[1];
+    raw.az_lsb = (*block)[2];
     raw.sample_counter = s.session.raw_counter();  // recorded when the frame leaves
     p.raw = raw;
   }

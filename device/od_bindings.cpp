@@ -318,6 +318,18 @@ P::Status write_session(const OdCall& c, const P::OdEntry&, double v, std::uint3
   }
   return P::Ok{};
 }
+P::Result<std::uint32_t> read_raw_divider(const OdCall& c, const P::OdEntry&) {
+  return c.state.session.raw_divider();
+}
+P::Status write_raw_divider(const OdCall& c, const P::OdEntry&, double v, std::uint32_t) {
+  return c.state.session.set_raw_divider(static_cast<std::uint8_t>(v));
+}
+P::Result<std::uint32_t> read_quiet(const OdCall& c, const P::OdEntry&) {
+  return c.state.session.quiet();
+}
+P::Status write_quiet(const OdCall& c, const P::OdEntry&, double v, std::uint32_t) {
+  return c.state.session.set_quiet(static_cast<std::uint8_t>(v));
+}
 P::Result<std::uint32_t> read_token(const OdCall& c, const P::OdEntry&) {
   return c.state.session.token();
 }
@@ -528,6 +540,8 @@ std::vector<OdBinding> make_bindings() {
   t.push_back(hook(0x2200, 2, read_token, write_token));
   t.push_back(hook(0x2200, 3, nullptr, write_window_close));
   t.push_back(bytes(0x2200, 4, read_window));
+  t.push_back(hook(0x2200, 5, read_raw_divider, write_raw_divider));
+  t.push_back(hook(0x2200, 6, read_quiet, write_quiet));
   t.push_back(bytes(0x2300, 1, read_seed));
   t.push_back(bytes(0x2300, 2, nullptr, write_key));
   t.push_back(hook(0x2300, 3, read_unlocked, write_relock));

@@ -90,6 +90,7 @@ void PdoPublisher::reset(std::int64_t now_us) {
 }
 
 bool PdoPublisher::has_data(int tpdo) const {
+  if ((paused_ >> tpdo) & 1u) return false;
   return has_sample_ && (tpdo != kTpdoRaw || raw_.has_value());
 }
 
@@ -156,6 +157,7 @@ PdoFrames PdoPublisher::on_sample(const PdoSample& sample, std::int64_t now_us) 
   tilt_ = sample.tilt;
   accel_ = sample.accel;
   raw_ = sample.raw;
+  paused_ = sample.paused;
   if (sample.alarm_change) alarm_ = *sample.alarm_change;
   has_sample_ = true;
 

@@ -74,6 +74,7 @@ struct PdoSample {
   protocol::Accel accel;
   std::optional<protocol::Raw> raw;             // present while a calibration session streams
   std::optional<protocol::Alarm> alarm_change;  // present when the alarm bits changed
+  std::uint8_t paused = 0;  // TPDOs not sent now, bit 1 << Tpdo (a session's 0x2200:6)
 };
 
 // The frames one on_sample() / on_sync() call sends, in TPDO order: each TPDO sends at most one
@@ -157,6 +158,7 @@ class PdoPublisher {
   std::array<TpdoComm, kTpdoCount> comm_;
   std::array<Schedule, kTpdoCount> sched_{};
   bool has_sample_ = false;
+  std::uint8_t paused_ = 0;  // the last sample's PdoSample::paused
   protocol::Tilt tilt_;
   protocol::Accel accel_;
   std::optional<protocol::Raw> raw_;

@@ -73,7 +73,24 @@ struct CalibrateOptions {
   std::vector<VerifyTarget> verify;            // verification positions (empty: none)
   // How well a verification position is known (default: operator 0.1, sim rig 0).
   std::optional<double> verify_tolerance_deg;
+  // A batch's bus (gateway/bus_plan.hpp): --bitrate, --max-bus-load, and what the plan sets in
+  // each unit's session: Raw every raw_divider-th sample (0x2200:5), Tilt and Accel paused
+  // (0x2200:6 = 3 when quiet).
+  double bit_rate_bps = 250'000;
+  double max_load_percent = 70;
+  int raw_divider = 1;
+  bool quiet = false;
 };
+
+// The devices' sample rate the capture's time comes from (0x2001 default, the Raw frames' rate
+// at raw_divider 1).
+inline constexpr double kDeviceOdrHz = 100.0;
+// The fitness rule's samples per face (calib::FitnessLimits::min_samples) in Raw frames when
+// each frame is the mean of raw_divider samples (0x2200:5): the same time of data.
+inline std::uint64_t min_frames_per_face(std::uint64_t min_samples, int raw_divider) {
+  const auto n = static_cast<std::uint64_t>(raw_divider < 1 ? 1 : raw_divider);
+  return (min_samples + n - 1) / n;
+}
 
 class Calibration {
  public:

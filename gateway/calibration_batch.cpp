@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "gateway/batch_report.hpp"
+#include "gateway/bus_plan.hpp"
 #include "gateway/commands.hpp"
 #include "gateway/common.hpp"
 #include "gateway/lss_master.hpp"
@@ -156,6 +157,28 @@ int run_batch(const CalibrateOptions& o) {
   std::vector<int> codes(nodes.size(), 0);
   std::vector<nlohmann::json> results(nodes.size());
   const double started_s = unix_now_s();
+  BusPlanInput bus_in;
+  bus_in.units = static_cast<int>(nodes.size());
+  bus_in.bit_rate_bps = o.bit_rate_bps;
+  bus_in.max_load_percent = o.max_load_percent;
+  bus_in.odr_hz = kDeviceOdrHz;
+  bus_in.capture_s = o.seconds;
+  const BusPlan plan = plan_bus(bus_in);
+  if (!plan.fits) {
+    std::fprintf(stderr,
+                 "calibrate: %zu units do not fit a %.0f kbit/s bus at <= %.0f %% load even with "
+                 "Raw every %d-th sample (%.1f %%): calibrate fewer at a time\n",
+                 nodes.size(), o.bit_rate_bps / 1000, o.max_load_percent, plan.raw_divider,
+                 plan.load_percent);
+    return kExitUsage;
+  }
+  std::fprintf(
+      stderr,
+      "calibrate: bus plan for %zu units at %.0f kbit/s: Raw %.1f Hz (every %d. sample)%s: "
+      "%.0f frames/s, %.0f bit/s worst case = %.1f %% (limit %.0f %%)\n",
+      nodes.size(), o.bit_rate_bps / 1000, plan.raw_hz, plan.raw_divider,
+      plan.quiet ? ", Tilt and Accel paused" : "", plan.frames_per_s, plan.bits_per_s,
+      plan.load_percent, o.max_load_percent);
   std::fprintf(stderr, "calibrate: %zu units on %s: %s/node-N/ for each, %s/batch.json\n",
                nodes.size(), o.iface.c_str(), o.out_dir.c_str(), o.out_dir.c_str());
   std::vector<std::thread> units;
@@ -167,6 +190,8 @@ int run_batch(const CalibrateOptions& o) {
       u.json = false;
       u.out_dir = o.out_dir + "/node-" + std::to_string(nodes[i]);
       u.rig_seed = o.rig_seed + static_cast<unsigned>(nodes[i]);  // each its own placements
+      u.raw_divider = plan.raw_divider;
+      u.quiet = plan.quiet;
       Calibration c(u, &link);
       codes[i] = c.run();
       results[i] = c.result();
@@ -214,7 +239,16 @@ int run_batch(const CalibrateOptions& o) {
                   {"seconds", o.seconds},
                   {"max_placement_deg", o.max_placement_deg},
                   {"rig_error", o.rig_error_deg},
-                  {"nodes", nodes}};
+                  {"nodes", nodes},
+                  {"bus_plan",
+                   {{"bit_rate_bps", o.bit_rate_bps},
+                    {"max_load_percent", o.max_load_percent},
+                    {"raw_divider", plan.raw_divider},
+                    {"raw_hz", plan.raw_hz},
+                    {"tilt_accel_paused", plan.quiet},
+                    {"frames_per_s", plan.frames_per_s},
+                    {"bits_per_s", plan.bits_per_s},
+                    {"load_percent", plan.load_percent}}}};
   const std::string batch = batch_json(info, batch_units);
   std::ofstream(o.out_dir + "/" + kBatchJsonFile) << batch << "\n";
   std::ofstream(o.out_dir + "/" + kBatchJunitFile) << batch_junit_xml(info, batch_units);

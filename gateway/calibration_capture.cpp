@@ -166,6 +166,7 @@ bool Calibration::capture_until(std::optional<calib::Position> face, int timeout
 int Calibration::capture_round(int round, std::optional<double> rig_temperature_c,
                                std::optional<double>& mean_temperature_c) {
   CaptureSettings cs;
+  cs.odr_hz = kDeviceOdrHz / o_.raw_divider;  // the Raw frames' rate: the capture's clock
   cs.seconds = o_.seconds;
   cs.nominal_lsb_per_g = o_.nominal_lsb_per_g;
   ctl_ = std::make_unique<CaptureController>(cs);

@@ -24,6 +24,7 @@ struct CsvCapture {
   std::uint64_t rows = 0;           // data rows read
   std::uint64_t labeled_rows = 0;   // rows with a position
   std::uint64_t rejected_rows = 0;  // unlabeled rows left out (moving or ambiguous)
+  double raw_hz = 0;                // a capture log's `# raw_hz` line (0: none)
 };
 
 struct CsvError {

@@ -29,6 +29,20 @@ CsvResult read_capture_log(std::istream& in, int node, const CaptureSettings& se
       ctl.discard(*face);
       continue;
     }
+    if (line.rfind(kCaptureLogRatePrefix, 0) == 0 && out.rows == 0) {
+      // The Raw frames' rate of the live run (a batch's divider): the replay's clock.
+      CaptureSettings s = settings;
+      try {
+        s.odr_hz = std::stod(line.substr(kCaptureLogRatePrefix.size()));
+      } catch (const std::exception&) {
+        return {std::nullopt, CsvError{number, "unreadable Raw rate line"}};
+      }
+      if (!(s.odr_hz > 0 && s.odr_hz <= 1000))
+        return {std::nullopt, CsvError{number, "Raw rate out of 0..1000 Hz"}};
+      ctl = CaptureController(s);
+      out.raw_hz = s.odr_hz;
+      continue;
+    }
     if (line.empty() || line[0] == '#') continue;
     const auto parsed = P::parse_candump(line);
     if (!parsed) return {std::nullopt, CsvError{number, "not a candump log line"}};

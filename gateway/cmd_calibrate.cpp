@@ -20,6 +20,7 @@
 #include "calib/thermal.hpp"
 #include "gateway/calibration.hpp"
 #include "gateway/calibration_batch.hpp"
+#include "gateway/capture_log.hpp"
 #include "gateway/commands.hpp"
 #include "gateway/common.hpp"
 #include "gateway/nmt_master.hpp"
@@ -124,6 +125,8 @@ int Calibration::run() {
     if (ec) return fail("prepare", o_.out_dir + ": " + ec.message(), kExitInput);
     log_.open(o_.out_dir + "/capture.log");
     if (!log_) return fail("prepare", o_.out_dir + "/capture.log: cannot write", kExitInput);
+    // The Raw frames' rate, which `solve --log` needs to replay the capture's decisions.
+    log_ << kCaptureLogRatePrefix << kDeviceOdrHz / o_.raw_divider << "\n";
     if (batch_ != nullptr) {
       say_ = std::fopen((o_.out_dir + "/calibrate.log").c_str(), "w");
       if (say_ == nullptr) {
@@ -239,6 +242,16 @@ int Calibration::run() {
   if (!sdo_ok(sdo_->read(0x2200, 2, token_), "start session (token)"))
     return fail(failure_.first, failure_.second, kExitBus);
   if (token_ == 0) return fail("start session", "the device returned session token 0", kExitBus);
+  // A batch's bus plan: the settings end with the session on the device, however it ends.
+  if (o_.quiet && !sdo_ok(sdo_->write(0x2200, 6, 3, 1), "start session (pause Tilt, Accel)"))
+    return fail(failure_.first, failure_.second, kExitBus);
+  if (o_.raw_divider > 1 &&
+      !sdo_ok(sdo_->write(0x2200, 5, static_cast<std::uint32_t>(o_.raw_divider), 1),
+              "start session (Raw divider)"))
+    return fail(failure_.first, failure_.second, kExitBus);
+  result_["bus"] = {{"raw_divider", o_.raw_divider},
+                    {"raw_hz", kDeviceOdrHz / o_.raw_divider},
+                    {"tilt_accel_paused", o_.quiet}};
   last_keepalive_ms_ = calibrate_mono_ms();
   lap("unlock_ms");
 
@@ -262,6 +275,7 @@ int Calibration::run() {
   limits.params.nominal_lsb_per_g = o_.nominal_lsb_per_g;
   limits.max_placement_deg = o_.max_placement_deg;
   limits.fixture_tolerance_deg = o_.fixture_tolerance_deg;
+  limits.min_samples = min_frames_per_face(limits.min_samples, o_.raw_divider);
   const auto verdict = calib::assess(ctl_->capture(), sol, limits);
   calib::CertificateOptions co;
   co.fixture_tolerance_deg = o_.fixture_tolerance_deg;
@@ -502,6 +516,9 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
       "      --verify-tolerance-deg 0.05   checks flat and the 45 deg block before the store\n"
       "  inclino-gateway calibrate --can vcan0 --nodes 10-13 --secret-file s.hex --rig sim \\\n"
       "      --out batch1   four units together: batch1/batch.json, batch1/node-10/ ...\n"
+      "  inclino-gateway calibrate --can can0 --nodes 10-25 --bitrate 250000 --secret-file s.hex "
+      "\\\n"
+      "      --out batch3   sixteen: the bus plan sends Raw every 2nd sample, Tilt/Accel paused\n"
       "  inclino-gateway calibrate --can can0 --nodes auto --first-node 20 --secret-file s.hex \\\n"
       "      --out batch2   numbers the unconfigured units by LSS (20, 21, ...), then the batch\n"
       "Exit status: 0 stored (a batch: every unit); 1 refused (fitness, temperature fit, a\n"
@@ -520,6 +537,15 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
   sub->add_option("--first-node", *first_node,
                   "with --nodes auto: the node-ID of the first unit found (then +1, ...)")
       ->check(CLI::Range(1, 127))
+      ->capture_default_str();
+  sub->add_option("--bitrate", o->bit_rate_bps,
+                  "a batch's CAN bit rate, bit/s: the bus plan keeps the batch under "
+                  "--max-bus-load (Raw every n-th sample, Tilt and Accel paused in the session)")
+      ->check(CLI::Range(10'000.0, 1'000'000.0))
+      ->capture_default_str();
+  sub->add_option("--max-bus-load", o->max_load_percent,
+                  "a batch's bus load limit, % of --bitrate with worst-case bit stuffing")
+      ->check(CLI::Range(1.0, 100.0))
       ->capture_default_str();
   sub->add_option("--station", o->station, "a batch's station (fixture) name, for its report");
   sub->add_option("--operator", o->operator_name, "a batch's operator, for its report");

@@ -6,6 +6,7 @@
 #include <fmt/core.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -16,6 +17,7 @@
 #include "calib/decompose.hpp"
 #include "calib/solve.hpp"
 #include "calib/validate.hpp"
+#include "gateway/calibration.hpp"
 #include "gateway/capture_csv.hpp"
 #include "gateway/capture_log.hpp"
 #include "gateway/commands.hpp"
@@ -32,6 +34,7 @@ struct SolveOptions {
   double seconds = 5.0;  // --seconds: capture time per position of that session
   bool json = false;
   double odr_hz = 100.0;
+  bool min_samples_given = false;  // --min-samples on the command line
   double nominal_lsb_per_g = calib::kNominalLsbPerG;
   calib::FitnessLimits limits;
 };
@@ -167,9 +170,14 @@ void print_text(const Loaded& in, const calib::Solution& s, const calib::Verdict
   fmt::print("Verdict: {}\n", v.fit() ? "fit" : "UNFIT");
 }
 
-int run_solve(const SolveOptions& o) {
-  const auto loaded = load_capture(o);
+int run_solve(const SolveOptions& options) {
+  const auto loaded = load_capture(options);
   if (!loaded) return kExitInput;
+  SolveOptions o = options;
+  // A batch's log (Raw frames the means of blocks of samples): the rule its live run applied.
+  if (loaded->data.raw_hz > 0 && !o.min_samples_given)
+    o.limits.min_samples = min_frames_per_face(
+        o.limits.min_samples, static_cast<int>(std::lround(kDeviceOdrHz / loaded->data.raw_hz)));
   const calib::Solution s = calib::solve(loaded->data.capture, o.nominal_lsb_per_g);
   const calib::Verdict v = calib::assess(loaded->data.capture, s, o.limits);
   calib::CertificateOptions co;
@@ -239,13 +247,14 @@ void add_solve_command(CLI::App& app, int& exit_code) {
       "  position,ax,ay,az\n"
       "  z_down,12,-31,1004\n"
       "  ,-3,1020,7        (empty position: classified automatically)");
-  sub->callback([opts, &exit_code] {
+  sub->callback([opts, sub, &exit_code] {
     if (opts->csv_path.empty() && opts->log_path.empty()) {
       fmt::print(stderr, "solve: give --csv FILE or --log FILE\n");
       exit_code = kExitUsage;
       return;
     }
     opts->limits.params.nominal_lsb_per_g = opts->nominal_lsb_per_g;
+    opts->min_samples_given = sub->count("--min-samples") > 0;
     try {
       exit_code = run_solve(*opts);
     } catch (const std::exception& e) {

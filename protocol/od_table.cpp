@@ -362,7 +362,7 @@ constexpr std::array kEntries = std::to_array<OdEntry>({
      false,
      "Mounting: the mapping in use, 0x2103:1 combined with the sensor driver's mount matrix (IIO "
      "in_accel_mount_matrix; identity for the simulator)"},
-    {0x2200, 0, "session_highest_sub", DT::kUnsigned8, AC::kConst, "", 4, 4, 4, false, false, false,
+    {0x2200, 0, "session_highest_sub", DT::kUnsigned8, AC::kConst, "", 6, 6, 6, false, false, false,
      false, "Highest subindex of the calibration session"},
     {0x2200, 1, "calib_session", DT::kUnsigned8, AC::kRw, "", 0, 1, 0, true, false, false, false,
      "1 starts a calibration session (Raw frames, status bit 4) and draws its token (:2), 0 stops "
@@ -379,6 +379,13 @@ constexpr std::array kEntries = std::to_array<OdEntry>({
     {0x2200, 4, "raw_window", DT::kOctetString, AC::kRo, "", 48, 48, 0, false, false, false, false,
      "The last closed Raw window: first sample u32, count u32, sums of ax ay az int64 (LSB), then "
      "HMAC-SHA256(secret, \"inclino-raw-v1\", serial, token, those 32 bytes)[0..15]"},
+    {0x2200, 5, "session_raw_divider", DT::kUnsigned8, AC::kRw, "", 1, 100, 1, true, false, false,
+     false,
+     "Raw of this session: one frame every n samples carrying their mean (1: every sample, "
+     "0x2021:1..3); back to 1 when the session ends (0x08000022 with no session)"},
+    {0x2200, 6, "session_quiet", DT::kUnsigned8, AC::kRw, "", 0, 3, 0, true, false, false, false,
+     "TPDOs paused while this session runs: bit 0 Tilt, bit 1 Accel (Alarm never); back to 0 "
+     "when the session ends (0x08000022 with no session)"},
     {0x2300, 0, "security_highest_sub", DT::kUnsigned8, AC::kConst, "", 3, 3, 3, false, false,
      false, false, "Highest subindex of the security object"},
     {0x2300, 1, "security_seed", DT::kOctetString, AC::kRo, "", 16, 16, 0, false, false, false,

@@ -18,6 +18,7 @@
 // crypto/raw_mac.hpp for the design under test.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <set>
 
@@ -44,6 +45,8 @@ constexpr std::uint32_t kRateLimited = 0x08000021;
 constexpr std::uint32_t kBadKey = 0x06040043;
 constexpr std::uint32_t kOutOfRange = 0x06090030;
 constexpr std::uint32_t kNoData = 0x08000024;
+constexpr std::uint32_t kTooHigh = 0x06090031;
+constexpr std::uint32_t kTooLow = 0x06090032;
 
 // A valid token value (non-zero) other than `token`.
 std::uint32_t other(std::uint32_t token) {
@@ -84,6 +87,8 @@ class SecuritySession : public ::testing::Test {
     while (tester_->receive(rx, 0) == bus::BusStatus::kOk) {
       if (rx.frame.id == 0x381)
         raws_.push_back(rx.frame);
+      else if (rx.frame.id == 0x181 || rx.frame.id == 0x281)
+        pdos_.push_back(rx.frame);  // Tilt, Accel: when a test's filters let them in
       else
         sdo.push_back(rx.frame);
     }
@@ -148,6 +153,7 @@ class SecuritySession : public ::testing::Test {
   std::filesystem::path store_;
   std::int64_t now_ = 1'000'000;
   std::vector<P::CanFrame> raws_;  // the Raw frames seen so far
+  std::vector<P::CanFrame> pdos_;  // the Tilt and Accel frames seen so far
 };
 
 // --- the calibration session ---------------------------------------------------------------------
@@ -522,6 +528,101 @@ TEST_F(SecuritySession, TheRawWindowCountsOnlyTheFramesSent) {
   ASSERT_EQ(report.bytes.size(), crypto::kRawReportBytes);
   EXPECT_EQ(u32(report.bytes, 4), w.count);
   EXPECT_EQ(i64(report.bytes, 8), w.sum[0]);
+}
+
+// --- the session's bus settings (0x2200:5, :6; issue 15: sixteen units on one 250 kbit/s bus) ---
+
+// How many of `frames` have CAN-ID `id`.
+std::size_t count_id(std::span<const P::CanFrame> frames, std::uint32_t id) {
+  return static_cast<std::size_t>(std::count_if(frames.begin(), frames.end(),
+                                                [&](const P::CanFrame& f) { return f.id == id; }));
+}
+
+TEST_F(SecuritySession, TheRawDividerSendsEveryNthSampleAndEndsWithTheSession) {
+  unlock();
+  EXPECT_EQ(write(0x2200, 5, 2, 1), kLocked);  // no session: 0x08000022 (device state)
+  now_ += kS;
+  const std::uint32_t token = start_session();
+  EXPECT_EQ(read(0x2200, 5), 1u);
+  EXPECT_EQ(write(0x2200, 5, 0, 1), kTooLow);  // the table's range 1..100
+  EXPECT_EQ(write(0x2200, 5, 101, 1), kTooHigh);
+  ASSERT_EQ(write(0x2200, 5, 4, 1), 0u);
+  EXPECT_EQ(read(0x2200, 5), 4u);
+  // Each frame carries the mean of its 4 samples, rounded half away from zero: the samples as
+  // 0x2021:1..3 (the last raw sample) reports them after each one.
+  raws_.clear();
+  std::array<double, 3> sum{};
+  std::vector<std::array<long, 3>> means;
+  for (int i = 1; i <= 8; ++i) {
+    now_ += 10'000;
+    step();
+    for (std::uint8_t axis = 0; axis < 3; ++axis)
+      sum[axis] += static_cast<std::int16_t>(read(0x2021, static_cast<std::uint8_t>(axis + 1)));
+    if (i % 4 == 0) {
+      means.push_back({std::lround(sum[0] / 4), std::lround(sum[1] / 4), std::lround(sum[2] / 4)});
+      sum = {};
+    }
+  }
+  ASSERT_EQ(raws_.size(), 2u);
+  for (std::size_t k = 0; k < 2; ++k) {
+    const auto raw = P::decode_raw(1, raws_[k]);
+    ASSERT_TRUE(raw.ok());
+    EXPECT_EQ(raw->ax_lsb, means[k][0]) << k;
+    EXPECT_EQ(raw->ay_lsb, means[k][1]) << k;
+    EXPECT_EQ(raw->az_lsb, means[k][2]) << k;
+  }
+  raws_.clear();
+  advance(kS);  // 100 samples at 10 ms: every 4th goes out
+  const SeenWindow w = seen(raws_);
+  EXPECT_EQ(w.count, 25u);
+  EXPECT_TRUE(w.counters_consecutive);  // the counter numbers frames, not samples
+  ASSERT_EQ(write(0x2200, 3, token, 4), 0u);
+  const auto report = read_bytes(0x2200, 4);
+  ASSERT_EQ(report.bytes.size(), crypto::kRawReportBytes);
+  // The window holds the frames the bus carried (the two above and these 25).
+  EXPECT_EQ(u32(report.bytes, 4), w.count + 2);
+  EXPECT_EQ(i64(report.bytes, 8), w.sum[0] + means[0][0] + means[1][0]);
+  EXPECT_EQ(i64(report.bytes, 24), w.sum[2] + means[0][2] + means[1][2]);
+  // The session ends: the divider is 1 again, in the next session too.
+  ASSERT_EQ(write(0x2200, 1, 0, 1), 0u);
+  EXPECT_EQ(read(0x2200, 5), 1u);
+  now_ += kS;
+  start_session();
+  raws_.clear();
+  advance(kS);
+  EXPECT_EQ(raws_.size(), 100u);
+}
+
+TEST_F(SecuritySession, TheQuietMaskPausesTiltAndAccelUntilTheSessionEnds) {
+  tester_->set_filters({{0x581, 0x7FF}, {0x381, 0x7FF}, {0x181, 0x7FF}, {0x281, 0x7FF}});
+  start_session();
+  pdos_.clear();
+  advance(kS);  // the defaults: Tilt every 10 ms, Accel every 100 ms
+  EXPECT_EQ(count_id(pdos_, 0x181), 100u);
+  EXPECT_EQ(count_id(pdos_, 0x281), 10u);
+  EXPECT_EQ(write(0x2200, 6, 4, 1), kTooHigh);  // Raw (bit 2) and Alarm cannot be paused
+  ASSERT_EQ(write(0x2200, 6, 3, 1), 0u);
+  EXPECT_EQ(read(0x2200, 6), 3u);
+  pdos_.clear();
+  raws_.clear();
+  advance(kS);
+  EXPECT_EQ(count_id(pdos_, 0x181), 0u);
+  EXPECT_EQ(count_id(pdos_, 0x281), 0u);
+  EXPECT_EQ(raws_.size(), 100u);          // Raw goes on
+  ASSERT_EQ(write(0x2200, 6, 2, 1), 0u);  // Accel alone paused: Tilt back
+  pdos_.clear();
+  advance(kS);
+  EXPECT_EQ(count_id(pdos_, 0x181), 100u);
+  EXPECT_EQ(count_id(pdos_, 0x281), 0u);
+  ASSERT_EQ(write(0x2200, 6, 3, 1), 0u);
+  // The gateway goes silent: the watchdog ends the session after 5 s and both come back.
+  advance(6 * kS);
+  ASSERT_EQ(dev_->session(), SessionState::kIdle);
+  EXPECT_EQ(read(0x2200, 6), 0u);
+  pdos_.clear();
+  advance(kS);
+  EXPECT_EQ(count_id(pdos_, 0x181), 100u);
+  EXPECT_EQ(count_id(pdos_, 0x281), 10u);
 }
 
 }  // namespace

@@ -45,10 +45,10 @@ class CalibrateBatchTest(unittest.TestCase):
         with open(path, "rb") as f:
             return b"running:" in f.read()
 
-    def batch(self, nodes, secret_file, out):
+    def batch(self, nodes, secret_file, out, extra=()):
         return subprocess.Popen([GATEWAY, "calibrate", "--can", "vcan0", "--nodes", nodes,
                                  "--secret-file", secret_file, "--rig", "sim", "--seconds", "2",
-                                 "--verify", "30:-20", "--out", out, "--json"],
+                                 "--verify", "30:-20", "--out", out, "--json", *extra],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
     def test_four_units_one_refused_one_unplugged_two_stored(self):
@@ -59,7 +59,16 @@ class CalibrateBatchTest(unittest.TestCase):
         devs[24].start(self.bus)  # ...which it now runs with: the station's is wrong for it
         before = {n: self.crc(n) for n in devs}
         out = os.path.join(OUT, "four")
-        p = self.batch("21-24", devs[21].secret_file, out)
+        # The whole bus as can-utils sees it, for the bus plan's checks below.
+        dump_path = os.path.join(devs[21].dir, "bus.log")
+        dump_file = open(dump_path, "wb")
+        self.addCleanup(dump_file.close)
+        dump = subprocess.Popen(["candump", "-L", "vcan0"], stdout=dump_file)
+        self.addCleanup(lambda: (dump.terminate(), dump.wait(timeout=10)))
+        # A 125 kbit/s bus at <= 40 %: four units need Raw every 2nd sample (gateway/bus_plan.hpp:
+        # 4 * (100 * 135 + 65 + 12 * 135) = 60740 bit/s = 48.6 % at divider 1; 33740 = 27.0 % at 2).
+        p = self.batch("21-24", devs[21].secret_file, out,
+                       ("--bitrate", "125000", "--max-bus-load", "40"))
         killed = False
         err = []
         t0 = time.monotonic()
@@ -109,6 +118,39 @@ class CalibrateBatchTest(unittest.TestCase):
         self.assertEqual(sorted(k[0] if k else "passed" for k in kinds.values()),
                          ["Error", "Failure", "passed", "passed"], kinds)
         self.assertTrue(os.path.exists(os.path.join(out, "batch.html")))
+        # The bus plan: in batch.json, in each stored unit's result.json and capture.log, and on
+        # the wire (candump): while unit 21's session streamed Raw, its Tilt (0x195) and Accel
+        # (0x295) were silent and its Raw frames (each the mean of two 10 ms samples) came at 50 Hz.
+        plan = batch["options"]["bus_plan"]
+        self.assertEqual((plan["raw_divider"], plan["tilt_accel_paused"]), (2, True), plan)
+        self.assertAlmostEqual(plan["load_percent"], 26.992, places=3)
+        for n in (21, 22):
+            self.assertEqual(units[n]["result"]["bus"]["raw_divider"], 2)
+            log = os.path.join(out, f"node-{n}", "capture.log")
+            with open(log) as f:
+                self.assertEqual(f.readline(), "# raw_hz 50\n")
+            # Replayed offline, the capture takes the live run's decisions: fit again.
+            solve = subprocess.run([GATEWAY, "solve", "--log", log, "--seconds", "2"],
+                                   capture_output=True, text=True, timeout=60)
+            self.assertEqual(solve.returncode, 0, solve.stderr)
+        dump.terminate()
+        dump.wait(timeout=10)
+        frames = []
+        with open(dump_path) as f:
+            for line in f:
+                stamp, _, frame = line.split()
+                frames.append((float(stamp.strip("()")), int(frame.split("#")[0], 16)))
+        raw = [t for t, cid in frames if cid == 0x395]
+        self.assertGreater(len(raw), 100, "candump saw too few Raw frames of unit 21")
+        first, last = raw[0], raw[-1]
+        inside = [cid for t, cid in frames if first <= t <= last]
+        self.assertEqual(inside.count(0x195) + inside.count(0x295), 0)
+        gaps = sorted(b - a for a, b in zip(raw, raw[1:]))
+        self.assertAlmostEqual(gaps[len(gaps) // 2], 0.020, delta=0.005)  # median: 50 Hz
+        # After the session, unit 21's Tilt is back (frames queued during the batch dropped).
+        lib.drain(self.bus)
+        lib.wait_for(self.bus, lambda m: m.arbitration_id == 0x195, timeout_s=10,
+                     what="unit 21's Tilt after its session")
         # The unplugged unit comes back on its old parameters (nothing half-written).
         devs[23].proc = None
         devs[23].start(self.bus)

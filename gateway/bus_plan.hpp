@@ -1,0 +1,44 @@
+// The CAN bus load of a calibration batch (`calibrate --nodes`), and the session settings that
+// keep it under a limit (issue 15: sixteen units on one 250 kbit/s bus at <= 70 %).
+//
+// Per unit, in frames/s (every frame 11-bit, bits from protocol/bus_load.hpp, worst-case
+// stuffing; an 8-byte frame is 135 bits, the 1-byte heartbeat 65):
+//   Raw        odr_hz / raw_divider                     8 bytes   (0x2200:5)
+//   Tilt       1000 / tilt_period_ms  unless paused     8 bytes   (0x2200:6 bit 0)
+//   Accel      1000 / accel_period_ms unless paused     8 bytes   (0x2200:6 bit 1)
+//   heartbeat  1000 / heartbeat_ms                      1 byte
+//   SDO        keep-alive 2/s + per face 20 / capture_s 8 bytes   (close the Raw window 2, its
+//              48-byte report segmented 16: initiate 2 + 7 segments x 2, the temperature 2)
+//   bits/s = units * sum(rate_i * bits_i),   load % = 100 * bits/s / bit rate
+// The Alarm TPDO (on change only, a few frames per face) and EMCY are left out: the limit's
+// margin covers them.
+//
+// The plan: a batch of more than one unit pauses Tilt and Accel (nobody reads them on a fixture);
+// the Raw divider is the smallest 1..100 that keeps the load at or under the limit.
+#pragma once
+
+namespace inclino::gateway {
+
+struct BusPlanInput {
+  int units = 1;
+  double bit_rate_bps = 250'000;
+  double max_load_percent = 70;
+  double odr_hz = 100;   // the devices' sample rate (0x2001 default)
+  double capture_s = 5;  // --seconds
+  double tilt_period_ms = 10, accel_period_ms = 100, heartbeat_ms = 1000;  // the OD defaults
+};
+
+struct BusPlan {
+  int raw_divider = 1;  // 0x2200:5
+  bool quiet = false;   // 0x2200:6 = 3 (Tilt and Accel paused)
+  double raw_hz = 0;    // odr_hz / raw_divider
+  double frames_per_s = 0, bits_per_s = 0, load_percent = 0;  // the whole bus, all units
+  bool fits = false;  // load_percent <= max_load_percent (false: even divider 100 is over)
+};
+
+// The bus one unit of a plan puts on the wire (raw_divider >= 1, quiet or not).
+BusPlan bus_of(const BusPlanInput& in, int raw_divider, bool quiet);
+// The plan for `in` (see the top of this file).
+BusPlan plan_bus(const BusPlanInput& in);
+
+}  // namespace inclino::gateway

@@ -1,6 +1,7 @@
 #include "gateway/decode.hpp"
 
 #include <array>
+#include <bit>
 #include <charconv>
 #include <cmath>
 #include <cstring>
@@ -358,6 +359,7 @@ class Cursor {
         }
       }
     }
+    if (decimals < 0 && dyadic_shortest(v)) return;
     p_ = decimals < 0 ? std::to_chars(p_, p_ + 48, v).ptr
                       : std::to_chars(p_, p_ + 48, v, std::chars_format::fixed, decimals).ptr;
   }
@@ -388,6 +390,53 @@ class Cursor {
     } else {
       p_ = std::to_chars(p_, p_ + 24, v).ptr;
     }
+  }
+  // The shortest form of v = n / 2^15 with 1 <= |v| < 256 (the SSI2 angles' grid), as
+  // std::to_chars(v) writes it; false (nothing written) for any other v. With M = |n| 5^15, v is
+  // M 10^-15 exactly; a decimal C 10^-15 reads back as v when |C - M| 10^-15 <= 2^(e-53), half
+  // the spacing of the doubles at v (2^e <= |v| < 2^(e+1); never equal, so no tie with the
+  // neighbour). Shortest: the largest k with a multiple C of 10^k that close, the nearer of the
+  // two, the even one on a tie (Ryu's choice; fixed notation is the shorter one for these v).
+  bool dyadic_shortest(double v) {
+    const double scaled = v * 32768.0;  // exact: a power of two
+    if (!(std::fabs(scaled) >= 32768.0 && std::fabs(scaled) < 8388608.0)) return false;
+    const auto n = static_cast<long long>(scaled);
+    if (static_cast<double>(n) != scaled) return false;
+    const auto abs_n = static_cast<std::uint64_t>(n < 0 ? -n : n);
+    constexpr std::uint64_t kPow5_15 = 30517578125ull, kPow10_15 = 1000000000000000ull;
+    const std::uint64_t m = abs_n * kPow5_15;
+    const int e = std::bit_width(abs_n) - 1 - 15;       // 0..7
+    const std::uint64_t limit = kPow10_15 >> (53 - e);  // |C - M| <= limit
+    std::uint64_t c = m, pow10 = 1;
+    for (int k = 1; k <= 15; ++k) {
+      const std::uint64_t p = pow10 * 10;
+      const std::uint64_t below = m - m % p, above = below + p;
+      const std::uint64_t d_below = m - below, d_above = above - m;
+      const bool below_ok = d_below <= limit, above_ok = d_above <= limit;
+      if (!below_ok && !above_ok) break;
+      if (below_ok && above_ok)
+        c = d_below < d_above      ? below
+            : d_above < d_below    ? above
+            : (below / p) % 2 == 0 ? below
+                                   : above;
+      else
+        c = below_ok ? below : above;
+      pow10 = p;
+    }
+    if (n < 0) put('-');
+    unsigned_integer(c / kPow10_15);
+    std::uint64_t frac = c % kPow10_15;
+    if (frac == 0) return true;
+    frac /= pow10;
+    int digits = 15;
+    for (std::uint64_t q = pow10; q > 1; q /= 10) --digits;
+    put('.');
+    for (int i = digits - 1; i >= 0; --i) {
+      p_[i] = static_cast<char>('0' + frac % 10);
+      frac /= 10;
+    }
+    p_ += digits;
+    return true;
   }
   // k / 10^decimals in fixed notation, "-0.05" for k = -5, decimals = 2 (0 <= decimals <= 4).
   void fixed(long long k, int decimals) {

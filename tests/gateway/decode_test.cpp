@@ -312,6 +312,36 @@ TEST(DecodeFastParse, LineInABufferEndsAtItsNewline) {
   }
 }
 
+// SSI2 angles (1/32768 deg) in their shortest exact form; expected strings from Python's repr
+// (shortest round trip, David Gay's algorithm) of n / 32768, whole numbers without ".0" as
+// std::to_chars writes them. Covers the octaves 1..255, both signs, a tie-free 17-digit case, and
+// values below 1 (not on the fast path).
+TEST(DecodeJson, Ssi2AnglesInShortestForm) {
+  const std::pair<int, const char*> cases[] = {{-8191871, "-249.99606323242188"},
+                                               {-8191872, "-249.99609375"},
+                                               {32768, "1"},
+                                               {32769, "1.000030517578125"},
+                                               {-32769, "-1.000030517578125"},
+                                               {8388607, "255.99996948242188"},
+                                               {4194305, "128.00003051757812"},
+                                               {3276801, "100.00003051757812"},
+                                               {1234567, "37.675994873046875"},
+                                               {-5000001, "-152.58792114257812"},
+                                               {3, "9.1552734375e-05"},
+                                               {16384, "0.5"}};
+  Decoded d;
+  d.kind = FrameKind::kSsi2;
+  d.address = 128;
+  d.valid = true;
+  for (const auto& [n, expected] : cases) {
+    d.ssi2.pitch_deg = n / 32768.0;
+    std::string json;
+    inclino::gateway::append_json(json, {1000000, "can0"}, d);
+    EXPECT_NE(json.find(std::string(R"("pitch_deg":)") + expected + ","), std::string::npos)
+        << n << ": " << json;
+  }
+}
+
 // ---- --stats: the bus summary. Frame bits: 8-byte standard 135 worst / 111 nominal, 8-byte
 // extended 160 / 131, 1-byte standard 65 / 55 (protocol/bus_load.hpp's fields, by hand).
 

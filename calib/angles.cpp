@@ -13,86 +13,35 @@
 //   two singular points. h' = 1 per radian at 0 makes them isotropic: the angle turns once
 //   around each at the least rate possible, 1 / sin(distance).
 // Circular mean of angles t_k: atan2(sum sin t_k, sum cos t_k).
+// The per-sample atan2 (pitch0, roll0, euler roll, beta) is calib::fast_atan2, within 1e-15 rad
+// of the exact angle and 1.2e-13 deg of std::atan2 in degrees (calib/fast_atan2.hpp); the
+// circular mean keeps std::atan2.
 #include "calib/angles.hpp"
 
 #include <cmath>
 #include <numbers>
 
+#include "calib/fast_atan2.hpp"
+
 namespace inclino::calib {
 
 namespace {
-constexpr double kDeg = 180.0 / std::numbers::pi;
-
-// Maps an angle to (-180, 180]. Most angles already are: they return as they are, which is what
-// fmod gives them (fmod is exact, and |deg| < 360 is its own remainder).
-double wrap180(double deg) {
-  if (deg > -180.0 && deg <= 180.0) return deg;
-  double w = std::fmod(deg, 360.0);
-  if (w > 180.0) w -= 360.0;
-  if (w <= -180.0) w += 360.0;
-  return w;
-}
-
-// sqrt(u^2 + v^2). hypot's guard against overflow and underflow of the squares costs as much as
-// the root, and a reading in g (|g| ~ 1) never needs it: outside [1e-300, 1e300] hypot itself.
-// Relative error below 4e-16 (squares, sum and root each round once), hypot's below 2.2e-16.
-double norm2(double u, double v) {
-  const double s = u * u + v * v;
-  if (s > 1e-300 && s < 1e300) return std::sqrt(s);
-  return std::hypot(u, v);
-}
+using detail::kDeg;
+using detail::norm2;
+using detail::wrap180;
 
 // Continues an angle in [-90, 90] past +-90 into the other hemisphere.
 double beyond90(double deg) {
   return wrap180(deg >= 0.0 ? 180.0 - deg : -180.0 - deg);
 }
 
-// The factor k of the branch formula for the two axes other than the continued one.
-double branch_factor(double other, double az) {
-  if (az >= 0.0) return 1.0;
-  constexpr double kQuarter = std::numbers::pi / 4.0;
-  const double t = (std::atan2(std::fabs(other), -az) - kQuarter) / kQuarter;
-  return kQuarter * t + (1.0 - kQuarter) * t * t * t;
-}
-
-// Magnitude flags and validity of a reading; false when the angles are not meaningful.
 bool check_reading(const Eigen::Vector3d& a, const AngleLimits& limits, Tilt& t) {
-  if (!a.allFinite()) {
-    t.valid = false;
-    t.magnitude_off = true;
-    return false;
-  }
-  t.magnitude_g = a.norm();
-  t.free_fall = t.magnitude_g < limits.free_fall_g;
-  t.magnitude_off = t.magnitude_g < limits.min_g || t.magnitude_g > limits.max_g;
-  t.inverted = a.z() < 0.0;
-  if (t.free_fall) t.valid = false;
-  return t.valid;
+  return detail::check_reading(a, limits, t);
 }
 }  // namespace
 
 Tilt compute_tilt_full(const Eigen::Vector3d& a, FullBranch branch, const AngleLimits& limits) {
-  Tilt t;
-  if (!check_reading(a, limits, t)) return t;
-  if (branch == FullBranch::pitch) {
-    t.pitch_deg = std::atan2(-a.x(), norm2(a.y(), a.z()) * branch_factor(a.y(), a.z())) * kDeg;
-    t.roll_deg = std::atan2(a.y(), norm2(a.x(), a.z())) * kDeg;
-  } else {
-    t.pitch_deg = std::atan2(-a.x(), norm2(a.y(), a.z())) * kDeg;
-    t.roll_deg = std::atan2(a.y(), norm2(a.x(), a.z()) * branch_factor(a.x(), a.z())) * kDeg;
-  }
-  // atan2 gives -180 for (-0, negative) and -0.0 for some inputs: report 180 and +0.
-  t.pitch_deg = wrap180(t.pitch_deg) + 0.0;
-  t.roll_deg = wrap180(t.roll_deg) + 0.0;
-  return t;
-}
-
-Tilt FullModeTracker::update(const Eigen::Vector3d& a, const AngleLimits& limits) {
-  if (a.allFinite() && (a.z() >= 0.0 || !primed_)) {
-    branch_ = std::fabs(a.x()) >= std::fabs(a.y()) ? FullBranch::pitch : FullBranch::roll;
-    primed_ = true;
-  }
-  return compute_tilt_full(a, branch_, limits);
+  return detail::tilt_full(a, branch, limits);
 }
 
 std::string_view angle_mode_name(AngleMode m) {
@@ -116,13 +65,13 @@ std::optional<AngleMode> parse_angle_mode(std::string_view name) {
 Tilt compute_tilt(const Eigen::Vector3d& a, AngleMode mode, const AngleLimits& limits) {
   Tilt t;
   if (!check_reading(a, limits, t)) return t;
-  const double pitch0 = std::atan2(-a.x(), norm2(a.y(), a.z())) * kDeg;
+  const double pitch0 = fast_atan2(-a.x(), norm2(a.y(), a.z())) * kDeg;
   if (mode == AngleMode::euler) {  // roll0 not used
     t.pitch_deg = pitch0 + 0.0;
-    t.roll_deg = wrap180(std::atan2(a.y(), a.z()) * kDeg) + 0.0;
+    t.roll_deg = wrap180(fast_atan2(a.y(), a.z()) * kDeg) + 0.0;
     return t;
   }
-  const double roll0 = std::atan2(a.y(), norm2(a.x(), a.z())) * kDeg;
+  const double roll0 = fast_atan2(a.y(), norm2(a.x(), a.z())) * kDeg;
   switch (mode) {
     case AngleMode::full:
       t.pitch_deg = pitch0;

@@ -91,3 +91,5 @@ class CircularMean {
 };
 
 }  // namespace inclino::calib
+
+#include "calib/angles_inline.hpp"  // IWYU pragma: export

@@ -3,7 +3,7 @@ inclino_gtest(calib_test unit
   SOURCES model_test.cpp accumulator_test.cpp decompose_test.cpp angles_test.cpp
           stillness_test.cpp auto_capture_test.cpp full_mode_test.cpp orientation_test.cpp validate_test.cpp placement_test.cpp
           certificate_test.cpp mounting_test.cpp sim_test.cpp thermal_test.cpp
-          end_to_end_test.cpp
+          end_to_end_test.cpp fast_atan2_test.cpp
   LIBS inclino_calib inclino_sim)
 
 inclino_gtest(solve_cli_test unit

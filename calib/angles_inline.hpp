@@ -1,0 +1,98 @@
+// The per-sample part of calib/angles.cpp (its header has the equations), inline so that a
+// caller per sample (the device's pipeline, through FullModeTracker::update) compiles it into its
+// own loop: no calls, the Tilt kept in registers. Included by calib/angles.hpp; not for direct use.
+#pragma once
+
+#include <Eigen/Core>
+#include <cmath>
+#include <numbers>
+
+#include "calib/fast_atan2.hpp"
+
+// Inlined even where the compiler's size heuristic would make a call (the pipeline's loop).
+#if defined(__GNUC__)
+#define INCLINO_ALWAYS_INLINE [[gnu::always_inline]] inline
+#else
+#define INCLINO_ALWAYS_INLINE inline
+#endif
+
+namespace inclino::calib {
+
+namespace detail {
+
+inline constexpr double kDeg = 180.0 / std::numbers::pi;
+
+// Maps an angle to (-180, 180]. Most angles already are: they return as they are, which is what
+// fmod gives them (fmod is exact, and |deg| < 360 is its own remainder).
+inline double wrap180(double deg) {
+  if (deg > -180.0 && deg <= 180.0) [[likely]]
+    return deg;
+  double w = std::fmod(deg, 360.0);
+  if (w > 180.0) w -= 360.0;
+  if (w <= -180.0) w += 360.0;
+  return w;
+}
+
+// sqrt(u^2 + v^2). hypot's guard against overflow and underflow of the squares costs as much as
+// the root, and a reading in g (|g| ~ 1) never needs it: outside [1e-300, 1e300] hypot itself.
+// Relative error below 4e-16 (squares, sum and root each round once), hypot's below 2.2e-16.
+inline double norm2(double u, double v) {
+  const double s = u * u + v * v;
+  if (s > 1e-300 && s < 1e300) [[likely]]
+    return std::sqrt(s);
+  return std::hypot(u, v);
+}
+
+// The factor k of the branch formula for the two axes other than the continued one.
+inline double branch_factor(double other, double az) {
+  if (az >= 0.0) return 1.0;
+  constexpr double kQuarter = std::numbers::pi / 4.0;
+  const double t = (fast_atan2(std::fabs(other), -az) - kQuarter) / kQuarter;
+  return kQuarter * t + (1.0 - kQuarter) * t * t * t;
+}
+
+// Magnitude flags and validity of a reading; false when the angles are not meaningful.
+inline bool check_reading(const Eigen::Vector3d& a, const AngleLimits& limits, Tilt& t) {
+  if (!a.allFinite()) [[unlikely]] {
+    t.valid = false;
+    t.magnitude_off = true;
+    return false;
+  }
+  t.magnitude_g = a.norm();
+  t.free_fall = t.magnitude_g < limits.free_fall_g;
+  t.magnitude_off = t.magnitude_g < limits.min_g || t.magnitude_g > limits.max_g;
+  t.inverted = a.z() < 0.0;
+  if (t.free_fall) t.valid = false;
+  return t.valid;
+}
+
+// compute_tilt_full.
+INCLINO_ALWAYS_INLINE Tilt tilt_full(const Eigen::Vector3d& a, FullBranch branch,
+                                     const AngleLimits& limits) {
+  Tilt t;
+  if (!check_reading(a, limits, t)) return t;
+  if (branch == FullBranch::pitch) {
+    t.pitch_deg = fast_atan2(-a.x(), norm2(a.y(), a.z()) * branch_factor(a.y(), a.z())) * kDeg;
+    t.roll_deg = fast_atan2(a.y(), norm2(a.x(), a.z())) * kDeg;
+  } else {
+    t.pitch_deg = fast_atan2(-a.x(), norm2(a.y(), a.z())) * kDeg;
+    t.roll_deg = fast_atan2(a.y(), norm2(a.x(), a.z()) * branch_factor(a.x(), a.z())) * kDeg;
+  }
+  // atan2 gives -180 for (-0, negative) and -0.0 for some inputs: report 180 and +0.
+  t.pitch_deg = wrap180(t.pitch_deg) + 0.0;
+  t.roll_deg = wrap180(t.roll_deg) + 0.0;
+  return t;
+}
+
+}  // namespace detail
+
+INCLINO_ALWAYS_INLINE Tilt FullModeTracker::update(const Eigen::Vector3d& a,
+                                                   const AngleLimits& limits) {
+  if (a.allFinite() && (a.z() >= 0.0 || !primed_)) {
+    branch_ = std::fabs(a.x()) >= std::fabs(a.y()) ? FullBranch::pitch : FullBranch::roll;
+    primed_ = true;
+  }
+  return detail::tilt_full(a, branch_, limits);
+}
+
+}  // namespace inclino::calib

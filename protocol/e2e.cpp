@@ -1,3 +1,11 @@
+// CRC-8/SAE-J1850 (poly 0x1D, init 0xFF, xorout 0xFF, MSB first), one byte at a time:
+//   crc' = T[crc ^ b],  T[v] = v * x^8 mod P(x)   (GF(2) polynomials, P = x^8 + x^4 + x^3 + x^2 +
+//   1)
+// T is linear over GF(2) (T[a ^ b] = T[a] ^ T[b]), so after n bytes b_0..b_(n-1) from init I:
+//   crc_n = T^n[I ^ b_0] ^ T^(n-1)[b_1] ^ ... ^ T^1[b_(n-1)]
+// with T^k the table applied k times. The E2E CRC's nine bytes (ID low, ID high, data 0..6) are
+// nine independent look-ups in T^9..T^1 XORed together, instead of a chain of nine dependent
+// ones: the same value (tests/protocol/e2e_crc_table_test.cpp pins it to a bit-serial reference).
 #include "protocol/e2e.hpp"
 
 #include <array>
@@ -6,9 +14,11 @@ namespace inclino::protocol {
 
 namespace {
 
+using Table = std::array<std::uint8_t, 256>;
+
 // The CRC of each byte value alone with init 0 (MSB first, poly 0x1D): crc' = table[crc ^ byte].
-constexpr std::array<std::uint8_t, 256> make_crc8_table() {
-  std::array<std::uint8_t, 256> table{};
+constexpr Table make_crc8_table() {
+  Table table{};
   for (int v = 0; v < 256; ++v) {
     auto crc = static_cast<std::uint8_t>(v);
     for (int bit = 0; bit < 8; ++bit) {
@@ -22,6 +32,17 @@ constexpr std::array<std::uint8_t, 256> make_crc8_table() {
 
 constexpr auto kCrc8Table = make_crc8_table();
 
+// kPow[k - 1] = T^k for k = 1..9: T^(k+1)[v] = T[T^k[v]].
+constexpr std::array<Table, 9> make_power_tables() {
+  std::array<Table, 9> t{};
+  t[0] = kCrc8Table;
+  for (std::size_t k = 1; k < t.size(); ++k)
+    for (std::size_t v = 0; v < 256; ++v) t[k][v] = kCrc8Table[t[k - 1][v]];
+  return t;
+}
+
+constexpr auto kPow = make_power_tables();
+
 }  // namespace
 
 std::uint8_t crc8_sae_j1850(std::span<const std::uint8_t> bytes) {
@@ -31,11 +52,13 @@ std::uint8_t crc8_sae_j1850(std::span<const std::uint8_t> bytes) {
 }
 
 std::uint8_t e2e_crc(std::uint32_t can_id, std::span<const std::uint8_t, 7> data) {
-  // crc8_sae_j1850 over (id & 0xFF), (id >> 8) & 0xFF, data[0..6], without the copy.
-  std::uint8_t crc = kCrc8Table[0xFF ^ (can_id & 0xFF)];
-  crc = kCrc8Table[crc ^ ((can_id >> 8) & 0xFF)];
-  for (const std::uint8_t byte : data) crc = kCrc8Table[crc ^ byte];
-  return static_cast<std::uint8_t>(crc ^ 0xFF);
+  // crc8_sae_j1850 over (id & 0xFF), (id >> 8) & 0xFF, data[0..6], as nine independent look-ups.
+  const auto id_lo = static_cast<std::uint8_t>(0xFF ^ (can_id & 0xFF));  // I ^ b_0
+  const auto id_hi = static_cast<std::uint8_t>((can_id >> 8) & 0xFF);
+  const auto a = static_cast<std::uint8_t>(kPow[8][id_lo] ^ kPow[7][id_hi] ^ kPow[6][data[0]]);
+  const auto b = static_cast<std::uint8_t>(kPow[5][data[1]] ^ kPow[4][data[2]] ^ kPow[3][data[3]]);
+  const auto c = static_cast<std::uint8_t>(kPow[2][data[4]] ^ kPow[1][data[5]] ^ kPow[0][data[6]]);
+  return static_cast<std::uint8_t>(a ^ b ^ c ^ 0xFF);
 }
 
 void e2e_protect(CanFrame& frame, std::uint8_t counter) {

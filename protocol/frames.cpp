@@ -1,5 +1,7 @@
 #include "protocol/frames.hpp"
 
+#include <cmath>
+
 #include "protocol/e2e.hpp"
 #include "protocol/scaling.hpp"
 
@@ -45,6 +47,33 @@ Status check_e2e(const CanFrame& f) {
   return Ok{};
 }
 
+// angle_to_centideg (protocol/scaling.hpp), the same value for every double, faster:
+//   scaled = deg / 0.01 (rounded), the value sign(scaled) floor(|scaled| + 0.5) saturated to
+//   +-18000. |scaled| + 0.5 lies in [0.5, 18000.5) unsaturated, where floor is truncation.
+//   Fast path: q = deg * 100 instead of the division. With D = 0.01 as a double (0.01 (1 + e),
+//   e = 2.1e-17) and u = 2^-53: |scaled - 100 deg| <= u |scaled| + e |100 deg|, |q - 100 deg| <=
+//   u |100 deg|, so below 18000 |scaled - q| <= 18000 (2u + e) = 4.4e-12; |q| + 0.5 and |scaled|
+//   + 0.5 round by <= 1.8e-12 each: they differ by < 8.1e-12. When |q| + 0.5 is more than 1e-9
+//   from an integer (and below 17999), both truncate to the same integer; otherwise (a few in 1e9
+//   of all angles, and NaN, saturation) the division itself. tests/protocol/angle_encode_test.cpp
+//   compares with angle_to_centideg around every rounding boundary.
+std::int16_t angle_centideg(double deg) {
+  const double q = deg * 100.0;
+  const double m = std::fabs(q) + 0.5;
+  if (m < 17999.0) [[likely]] {  // false for NaN
+    const auto t = static_cast<std::int32_t>(m);
+    const double frac = m - t;  // exact
+    if (frac > 1e-9 && frac < 1.0 - 1e-9) [[likely]]
+      return static_cast<std::int16_t>(q < 0 ? -t : t);
+  }
+  if (deg != deg) return 0;  // NaN
+  const double scaled = deg / 0.01;
+  if (scaled <= -18000.0) return -18000;
+  if (scaled >= 18000.0) return 18000;
+  const auto t = static_cast<std::int32_t>(std::fabs(scaled) + 0.5);
+  return static_cast<std::int16_t>(scaled < 0 ? -t : t);
+}
+
 bool angle_in_range(std::int16_t raw) {
   return raw >= -18000 && raw <= 18000;
 }
@@ -53,8 +82,8 @@ bool angle_in_range(std::int16_t raw) {
 
 CanFrame encode_tilt(int node, const Tilt& tilt) {
   CanFrame f = make(kTiltBase, node, 8);
-  put_i16(f, 0, angle_to_centideg(tilt.pitch_deg));
-  put_i16(f, 2, angle_to_centideg(tilt.roll_deg));
+  put_i16(f, 0, angle_centideg(tilt.pitch_deg));
+  put_i16(f, 2, angle_centideg(tilt.roll_deg));
   f.data[4] = tilt.status;
   e2e_protect(f, tilt.counter);
   return f;
@@ -112,8 +141,8 @@ Result<Raw> decode_raw(int node, const CanFrame& f) {
 
 CanFrame encode_alarm(int node, const Alarm& a) {
   CanFrame f = make(kAlarmBase, node, 8);
-  put_i16(f, 0, angle_to_centideg(a.pitch_deg));
-  put_i16(f, 2, angle_to_centideg(a.roll_deg));
+  put_i16(f, 0, angle_centideg(a.pitch_deg));
+  put_i16(f, 2, angle_centideg(a.roll_deg));
   f.data[4] = static_cast<std::uint8_t>(a.bits & ~kAlarmReservedMask);
   e2e_protect(f, a.counter);
   return f;

@@ -49,6 +49,23 @@ void Pipeline::set_source_mount(int code) {
   source_mapping_ = code;
   mount_ = calib::mapping_matrix(config_mapping_) * calib::mapping_matrix(source_mapping_);
   effective_mapping_ = calib::mapping_code(mount_).value_or(0);
+  fold_mount();
+}
+
+void Pipeline::fold_mount() {
+  // M is a signed permutation (entries 0, +-1): row i holds s_i at column p_i, so (M v)_i is
+  // s_i v_(p_i) plus signed zeros, which is s_i v_(p_i) for every finite v except that an exact
+  // zero may come out as -0 instead of +0. Column i of XM is s_i times column p_i of X: the
+  // products and sums of that column are those of column p_i negated or not, and negation
+  // commutes with rounding, so XM gives s_i v_(p_i) bit for bit. A zero's sign is invisible
+  // downstream (the moving average starts at +0 and x + (+-0) is x; the stillness detector
+  // squares): the outputs are those of M ([r 1] X). Non-finite results take the product itself.
+  for (int i = 0; i < 3; ++i) {
+    int p = 0;
+    for (int j = 0; j < 3; ++j)
+      if (mount_(i, j) != 0.0) p = j;
+    XM_.col(i) = mount_(i, p) * X_.col(p);
+  }
 }
 
 Pipeline::Pipeline() : X_(calib::factory_default()) {
@@ -63,6 +80,7 @@ Pipeline::Pipeline() : X_(calib::factory_default()) {
 
 void Pipeline::configure(const DeviceConfig& config) {
   X_ = config_X(config);
+  XM_ = X_;
   thermal_ = config_thermal(config);
   thermal_active_ = thermal_.active();
   config_mapping_ = config.mounting.mapping;
@@ -98,10 +116,20 @@ void Pipeline::configure(const DeviceConfig& config) {
 
 Outputs Pipeline::process(const RawSample& sample, std::int64_t now_us) {
   Outputs out;
-  Eigen::Vector3d raw(sample.ax, sample.ay, sample.az);
-  if (sample.temperature_c && thermal_active_)
-    raw = calib::compensate(thermal_, raw, *sample.temperature_c);
-  const Eigen::Vector3d a_housing = mount_ * calib::apply(X_, raw);
+  double r[3] = {static_cast<double>(sample.ax), static_cast<double>(sample.ay),
+                 static_cast<double>(sample.az)};
+  if (sample.temperature_c && thermal_active_) {
+    // calib::compensate (the same operations) without its per-sample active() test.
+    const double dT = *sample.temperature_c - thermal_.reference_temperature_c;
+    for (int i = 0; i < 3; ++i)
+      r[i] = (r[i] - thermal_.offset_lsb_per_c(i) * dT) / (1.0 + thermal_.gain_per_c(i) * dT);
+  }
+  // M ([r 1] X) as [r 1] XM (fold_mount), in calib::apply's order of operations.
+  Eigen::Vector3d a_housing;
+  for (int i = 0; i < 3; ++i)
+    a_housing(i) = XM_(0, i) * r[0] + XM_(1, i) * r[1] + XM_(2, i) * r[2] + XM_(3, i);
+  if (!a_housing.allFinite()) [[unlikely]]
+    a_housing = mount_ * calib::apply(X_, Eigen::Vector3d(r[0], r[1], r[2]));
   const Eigen::Vector3d a = rotation_ * a_housing;
 
   // Moving average: subtract the sample leaving the window, add the new one.

@@ -62,7 +62,10 @@ class Pipeline {
   int effective_mapping() const { return effective_mapping_; }
 
  private:
-  calib::Matrix43 X_;
+  // The mounting folded into X: [r 1] XM = M ([r 1] X) (fold_mount() has the proof).
+  void fold_mount();
+
+  calib::Matrix43 X_, XM_;
   calib::ThermalModel thermal_;
   Eigen::Matrix3d mount_ = Eigen::Matrix3d::Identity();     // M
   Eigen::Matrix3d rotation_ = Eigen::Matrix3d::Identity();  // R

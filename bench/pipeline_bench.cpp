@@ -6,9 +6,11 @@
 //   lock   the state mutex (uncontended: no CAN or Modbus thread runs)
 //   Pipeline::process (device/pipeline.hpp):
 //          r = thermal compensation (0x2102 slopes active, temperature varying)
-//          a = R M ([r 1] X)         X exact for the drawn sim part, R a taught 0.6 deg rotation
+//          a = R ([r 1] XM)          XM = X with the mapping M folded in (exact for the drawn
+//                                    sim part), R a taught 0.6 deg rotation
 //          moving average over `window` samples (0x2002), stillness detector
-//          pitch/roll (full mode), CiA 410 offsets, wrap, tilt alarm (limits 10 deg, debounce)
+//          pitch/roll (full mode, calib::fast_atan2), CiA 410 offsets, wrap, tilt alarm (limits
+//          10 deg, debounce)
 //   SensorCheck::update (stuck, zero, saturation, |g|), status bits, session watchdog
 //   PdoPublisher::on_sample: Tilt with its E2E counter and CRC-8 every sample (10 ms timer at
 //          100 Hz), Accel every 10th sample, Alarm on every change; heartbeat and EMCY polls

@@ -407,35 +407,39 @@ class Cursor {
     const std::uint64_t m = abs_n * kPow5_15;
     const int e = std::bit_width(abs_n) - 1 - 15;       // 0..7
     const std::uint64_t limit = kPow10_15 >> (53 - e);  // |C - M| <= limit
-    std::uint64_t c = m, pow10 = 1;
-    for (int k = 1; k <= 15; ++k) {
-      const std::uint64_t p = pow10 * 10;
-      const std::uint64_t below = m - m % p, above = below + p;
-      const std::uint64_t d_below = m - below, d_above = above - m;
+    // The chosen decimal is digits * 10^k (units of 10^-15); q = m / 10^k, p = 10^k.
+    std::uint64_t digits = m, q = m, p = 1;
+    int k = 0;
+    while (k < 15) {
+      const std::uint64_t q_next = q / 10, p_next = p * 10;
+      const std::uint64_t d_below = m - q_next * p_next, d_above = p_next - d_below;
       const bool below_ok = d_below <= limit, above_ok = d_above <= limit;
       if (!below_ok && !above_ok) break;
-      if (below_ok && above_ok)
-        c = d_below < d_above      ? below
-            : d_above < d_below    ? above
-            : (below / p) % 2 == 0 ? below
-                                   : above;
-      else
-        c = below_ok ? below : above;
-      pow10 = p;
+      const bool up =
+          above_ok && (!below_ok || d_above < d_below || (d_above == d_below && q_next % 2 == 1));
+      digits = q_next + (up ? 1 : 0);
+      q = q_next;
+      p = p_next;
+      ++k;
+    }
+    // 15 - k decimals (the last one not 0: else k + 1 would do), two at a time from the end.
+    char frac[16];
+    int at = 15 - k;
+    while (at >= 2) {
+      at -= 2;
+      std::memcpy(frac + at, &kDigitPairs[2 * (digits % 100)], 2);
+      digits /= 100;
+    }
+    if (at == 1) {
+      frac[0] = static_cast<char>('0' + digits % 10);
+      digits /= 10;
     }
     if (n < 0) put('-');
-    unsigned_integer(c / kPow10_15);
-    std::uint64_t frac = c % kPow10_15;
-    if (frac == 0) return true;
-    frac /= pow10;
-    int digits = 15;
-    for (std::uint64_t q = pow10; q > 1; q /= 10) --digits;
-    put('.');
-    for (int i = digits - 1; i >= 0; --i) {
-      p_[i] = static_cast<char>('0' + frac % 10);
-      frac /= 10;
+    unsigned_integer(digits);
+    if (k < 15) {
+      put('.');
+      put(std::string_view(frac, static_cast<std::size_t>(15 - k)));
     }
-    p_ += digits;
     return true;
   }
   // k / 10^decimals in fixed notation, "-0.05" for k = -5, decimals = 2 (0 <= decimals <= 4).

@@ -143,9 +143,14 @@ class Calibration {
   // Adds the wall time since the previous lap to timings_[key] (ms): the overhead split.
   void lap(const char* key);
   // --- verification (calibration_verify.cpp) ---
-  // Waits until the device has taken `samples` more samples (0x2023); false with failure_ set.
+  // Waits until the device has taken `samples` more samples, counted by the session's Raw
+  // frames; false with failure_ set.
   bool wait_samples(int samples);
-  // One calibrated reading (0x2020:1..3) in housing axes (the taught rotation undone), g.
+  // Before the first verification position: snapshots come from the Accel TPDO when it runs
+  // (resumed if the bus plan paused it), else over SDO.
+  bool start_snapshots();
+  // The next independent calibrated reading (0x2020:1..3, a filter window after the previous
+  // one) in housing axes (the taught rotation undone), g.
   bool snapshot(Eigen::Vector3d& g_housing);
   // Checks every verification position against `predicted_deg`; 1 all pass, 0 one failed (the
   // results in `out`), -1 failed otherwise (failure_ set).
@@ -180,6 +185,7 @@ class Calibration {
   int mapping_ = 0;                                         // 0x2103:6
   Eigen::Matrix3d rotation_ = Eigen::Matrix3d::Identity();  // 0x2103:3..5
   int filter_window_ = 10;                                  // 0x2002
+  int accel_every_ = 0;  // snapshots: every n-th Accel frame (0: 0x2020 over SDO)
   std::pair<std::string, std::string> failure_;
   nlohmann::json result_;
   nlohmann::json placements_ = nlohmann::json::array();

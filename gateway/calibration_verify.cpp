@@ -1,7 +1,11 @@
 // `calibrate`, the verification positions after the commit (gateway/calibration.hpp step 5, the
 // judgement in gateway/verify_positions.hpp): the device's own calibrated reading 0x2020, taken
 // a filter window (0x2002) apart so that the snapshots are independent, once it is still near
-// the position.
+// the position. The readings come from the Accel TPDO (0x280 + node maps 0x2020:1..4) when it
+// runs, every n-th frame with n = ceil(filter window * 10 ms / 0x1801:5): reading them over SDO
+// (three exchanges a snapshot, ten a second) from sixteen units of a batch would put more on the
+// bus than their Raw streams. With the Accel TPDO off, over SDO, paced by the Raw frames.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -10,6 +14,7 @@
 #include "calib/angles.hpp"
 #include "gateway/calibration.hpp"
 #include "gateway/rig.hpp"
+#include "protocol/frames.hpp"
 #include "sim/rig.hpp"
 
 namespace inclino::gateway {
@@ -32,27 +37,68 @@ std::string still_timeout(const VerifyTarget& t, int seconds) {
 }  // namespace
 
 bool Calibration::wait_samples(int samples) {
-  std::uint32_t start = 0, now = 0;
-  if (!sdo_ok(sdo_->read(0x2023, 0, start), "verify (sample counter)")) return false;
-  const auto deadline = calibrate_mono_ms() + 5000;
-  while (calibrate_mono_ms() < deadline) {
-    if (!keep_alive()) return false;
-    bus::RxFrame rx;  // the Raw frames of the session: paced by them, not kept
-    (void)raw_bus_->receive(rx, 10);
-    if (!sdo_ok(sdo_->read(0x2023, 0, now), "verify (sample counter)")) return false;
-    if (((now - start) & 0xFFFFu) >= static_cast<std::uint32_t>(samples)) return true;
+  // One Raw frame per raw_divider samples; frames queued before the call are older samples.
+  for (bus::RxFrame rx; raw_bus_->receive(rx, 0) == bus::BusStatus::kOk;) {
   }
-  failure_ = {"verify positions", "the device's sample counter (0x2023) stopped"};
-  return false;
+  const int frames = (samples + o_.raw_divider - 1) / o_.raw_divider;
+  const auto raw_id = static_cast<std::uint32_t>(protocol::kRawBase + o_.node);
+  const auto deadline = calibrate_mono_ms() + 5000;
+  for (int seen = 0; seen < frames;) {
+    if (calibrate_mono_ms() > deadline) {
+      failure_ = {"verify positions", "the device's Raw frames stopped"};
+      return false;
+    }
+    if (!keep_alive()) return false;
+    bus::RxFrame rx;
+    if (raw_bus_->receive(rx, 50) == bus::BusStatus::kOk && rx.frame.id == raw_id) ++seen;
+  }
+  return true;
+}
+
+bool Calibration::start_snapshots() {
+  accel_every_ = 0;
+  std::uint32_t cob_id = 0, period_ms = 0;
+  if (!sdo_ok(sdo_->read(0x1801, 1, cob_id), "verify (Accel TPDO)") ||
+      !sdo_ok(sdo_->read(0x1801, 5, period_ms), "verify (Accel period)"))
+    return false;
+  if ((cob_id & 0x80000000u) != 0 || period_ms == 0) return true;  // off: over SDO
+  if (o_.quiet && !sdo_ok(sdo_->write(0x2200, 6, 1, 1), "verify (resume Accel)")) return false;
+  accel_every_ = std::max(1, static_cast<int>(std::ceil(filter_window_ * 10.0 / period_ms)));
+  const auto n = static_cast<std::uint32_t>(o_.node);
+  raw_bus_->set_filters({{protocol::kRawBase + n, 0x7FF},
+                         {protocol::kAccelBase + n, 0x7FF},
+                         {protocol::kHeartbeatBase + n, 0x7FF},
+                         {protocol::kEmcyBase + n, 0x7FF}});
+  for (bus::RxFrame rx; raw_bus_->receive(rx, 0) == bus::BusStatus::kOk;) {
+  }
+  return true;
 }
 
 bool Calibration::snapshot(Eigen::Vector3d& g_housing) {
   Eigen::Vector3d body;
-  for (std::uint8_t i = 0; i < 3; ++i) {
-    std::uint32_t v = 0;
-    if (!sdo_ok(sdo_->read(0x2020, static_cast<std::uint8_t>(i + 1), v), "verify (0x2020)"))
-      return false;
-    body(i) = static_cast<std::int16_t>(v) * 1e-4;  // 0.1 mg
+  if (accel_every_ > 0) {
+    const auto accel_id = static_cast<std::uint32_t>(protocol::kAccelBase + o_.node);
+    const auto deadline = calibrate_mono_ms() + 5000;
+    for (int seen = 0; seen < accel_every_;) {
+      if (calibrate_mono_ms() > deadline) {
+        failure_ = {"verify positions", "the device's Accel frames stopped"};
+        return false;
+      }
+      if (!keep_alive()) return false;
+      bus::RxFrame rx;
+      if (raw_bus_->receive(rx, 50) != bus::BusStatus::kOk || rx.frame.id != accel_id) continue;
+      const auto a = protocol::decode_accel(o_.node, rx.frame);
+      if (!a) continue;  // a corrupt frame is no reading
+      if (++seen == accel_every_) body = {a->ax_g, a->ay_g, a->az_g};
+    }
+  } else {
+    if (!wait_samples(filter_window_)) return false;
+    for (std::uint8_t i = 0; i < 3; ++i) {
+      std::uint32_t v = 0;
+      if (!sdo_ok(sdo_->read(0x2020, static_cast<std::uint8_t>(i + 1), v), "verify (0x2020)"))
+        return false;
+      body(i) = static_cast<std::int16_t>(v) * 1e-4;  // 0.1 mg
+    }
   }
   g_housing = rotation_.transpose() * body;
   return true;
@@ -65,6 +111,7 @@ int Calibration::verify_positions(double predicted_deg, std::vector<VerifyResult
     say("\ncalibrate: verification positions (not used by the solve): limit = "
         "certificate %.3f + tolerance %.3f + 3 noise + %.4f deg\n",
         predicted_deg, tolerance, kVerifyResolutionDeg);
+  if (!o_.verify.empty() && !start_snapshots()) return -1;
   for (const VerifyTarget& t : o_.verify) {
     if (interrupted()) {
       failure_ = {"verify positions", "interrupted (Ctrl-C)"};
@@ -90,7 +137,6 @@ int Calibration::verify_positions(double predicted_deg, std::vector<VerifyResult
                     interrupted() ? "interrupted (Ctrl-C)" : still_timeout(t, timeout_ms / 1000)};
         return -1;
       }
-      if (!wait_samples(filter_window_)) return -1;
       Eigen::Vector3d g;
       if (!snapshot(g)) return -1;
       snaps.push_back(g);

@@ -12,7 +12,9 @@ time. Secret files are written 0600: the device refuses a secret that others can
 import hashlib
 import hmac
 import json
+import math
 import os
+import random
 import signal
 import struct
 import subprocess
@@ -344,3 +346,33 @@ def collect_any(bus_, seconds):
         if msg is not None:
             out.append(msg)
     return out
+
+
+def random_orientations(n, limit_deg, seed):
+    """n (pitch, roll) pairs in deg, each within +-limit_deg, drawn with `seed`; pairs whose
+    sin^2(pitch) + sin^2(roll) exceeds 0.98 (no gravity direction has them) are drawn again."""
+    rng = random.Random(seed)
+    out = []
+    while len(out) < n:
+        p, r = rng.uniform(-limit_deg, limit_deg), rng.uniform(-limit_deg, limit_deg)
+        if math.sin(math.radians(p)) ** 2 + math.sin(math.radians(r)) ** 2 <= 0.98:
+            out.append((p, r))
+    return out
+
+
+def take_per_node(bus_, nodes, count, timeout_s=60.0):
+    """The next `count` Tilt frames (0x180 + node) of each node, {node: [frames]}, frames queued
+    before the call dropped. TimeoutError naming how many each had."""
+    want = {0x180 + n: n for n in nodes}
+    got = {n: [] for n in nodes}
+    drain(bus_)
+    deadline = time.monotonic() + timeout_s
+    while any(len(v) < count for v in got.values()):
+        left = deadline - time.monotonic()
+        if left <= 0:
+            raise TimeoutError(f"Tilt frames per node within {timeout_s} s: "
+                               f"{ {n: len(v) for n, v in got.items()} }")
+        m = bus_.recv(timeout=left)
+        if m is not None and m.arbitration_id in want and len(got[want[m.arbitration_id]]) < count:
+            got[want[m.arbitration_id]].append(m)
+    return got

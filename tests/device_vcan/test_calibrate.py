@@ -10,9 +10,7 @@ the gateway), with a generous timeout that only fails the test; absence of a fra
 between two events (heartbeats). Secret files are written 0600 (lib.write_secret)."""
 
 import json
-import math
 import os
-import random
 import re
 import signal
 import statistics
@@ -59,16 +57,6 @@ def calibrate_until_capturing(dev):
     return p
 
 
-def random_orientations(n, limit_deg, seed):
-    rng = random.Random(seed)
-    out = []
-    while len(out) < n:
-        p, r = rng.uniform(-limit_deg, limit_deg), rng.uniform(-limit_deg, limit_deg)
-        if math.sin(math.radians(p)) ** 2 + math.sin(math.radians(r)) ** 2 <= 0.98:
-            out.append((p, r))
-    return out
-
-
 class CalibrateTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -90,18 +78,10 @@ class CalibrateTest(unittest.TestCase):
 
     def take_per_node(self, devs, count, timeout_s=60.0):
         """The next `count` Tilt frames of each device, {node: [frames]}."""
-        want = {0x180 + d.node: d.node for d in devs}
-        got = {d.node: [] for d in devs}
-        lib.drain(self.bus)
-        deadline = time.monotonic() + timeout_s
-        while any(len(v) < count for v in got.values()):
-            left = deadline - time.monotonic()
-            self.assertGreater(left, 0, f"Tilt frames per node within {timeout_s} s: "
-                               f"{ {n: len(v) for n, v in got.items()} }")
-            m = self.bus.recv(timeout=left)
-            if m is not None and m.arbitration_id in want and len(got[want[m.arbitration_id]]) < count:
-                got[want[m.arbitration_id]].append(m)
-        return got
+        try:
+            return lib.take_per_node(self.bus, [d.node for d in devs], count, timeout_s)
+        except TimeoutError as e:
+            self.fail(str(e))
 
     def next_frame(self, can_id):
         """The next frame with `can_id`."""
@@ -136,7 +116,7 @@ class CalibrateTest(unittest.TestCase):
         dbcs = {d.node: dbc_for(d.node) for d in devs}
         sdos = {d.node: lib.Sdo(self.bus, d.node) for d in devs}
         worst = 0.0
-        for pitch, roll in random_orientations(20, 60, seed=7):
+        for pitch, roll in lib.random_orientations(20, 60, seed=7):
             for d in devs:
                 sdos[d.node].write_float(0x5F00, 2, 0.0)
                 sdos[d.node].write_float(0x5F00, 1, pitch)

@@ -104,9 +104,11 @@ class CalibrateBatchTest(unittest.TestCase):
                 self.assertEqual(json.load(f)["crc32"], r["crc32"])
         self.assertEqual(units[24]["result"]["failed_step"], "unlock")
         self.assertEqual(self.crc(24), before[24])
-        # Killed at its first face's end: the capture or its Raw-window check fails.
-        self.assertRegex(units[23]["result"]["failed_step"], r"capture|Raw window")
-        self.assertRegex(text, r"node  23: FAILED at (capture|close the Raw window|read the Raw)")
+        # Killed at its first face's end: the capture, its Raw-window check or the next rig move
+        # fails (whichever the gateway was at when the process died).
+        self.assertRegex(units[23]["result"]["failed_step"], r"capture|Raw window|rig")
+        self.assertRegex(text, r"node  23: FAILED at (capture|close the Raw window|read the Raw|"
+                               r"rig)")
         self.assertRegex(text, r"node  24: FAILED at unlock")
         # The JUnit XML as line software reads it (junitparser, an independent reader): one case
         # per unit; the refused unlock a failure, the unplugged unit an error (no verdict).
@@ -119,8 +121,9 @@ class CalibrateBatchTest(unittest.TestCase):
                          ["Error", "Failure", "passed", "passed"], kinds)
         self.assertTrue(os.path.exists(os.path.join(out, "batch.html")))
         # The bus plan: in batch.json, in each stored unit's result.json and capture.log, and on
-        # the wire (candump): while unit 21's session streamed Raw, its Tilt (0x195) and Accel
-        # (0x295) were silent and its Raw frames (each the mean of two 10 ms samples) came at 50 Hz.
+        # the wire (candump): while unit 21's session streamed Raw, its Tilt (0x195) was silent,
+        # its Accel (0x295) too until the verification, and its Raw frames (each the mean of two
+        # 10 ms samples) came at 50 Hz.
         plan = batch["options"]["bus_plan"]
         self.assertEqual((plan["raw_divider"], plan["tilt_accel_paused"]), (2, True), plan)
         self.assertAlmostEqual(plan["load_percent"], 26.992, places=3)
@@ -143,8 +146,13 @@ class CalibrateBatchTest(unittest.TestCase):
         raw = [t for t, cid in frames if cid == 0x395]
         self.assertGreater(len(raw), 100, "candump saw too few Raw frames of unit 21")
         first, last = raw[0], raw[-1]
-        inside = [cid for t, cid in frames if first <= t <= last]
-        self.assertEqual(inside.count(0x195) + inside.count(0x295), 0)
+        inside = [(t, cid) for t, cid in frames if first <= t <= last]
+        self.assertEqual([cid for _, cid in inside].count(0x195), 0)
+        # Accel is back only for the verification positions (the gateway's snapshots), after
+        # the six faces' captures: 6 x 2 s of samples at the least.
+        accel = [t for t, cid in inside if cid == 0x295]
+        self.assertGreater(len(accel), 0, "no Accel frames for the verification")
+        self.assertGreaterEqual(accel[0] - first, 12.0)
         gaps = sorted(b - a for a, b in zip(raw, raw[1:]))
         self.assertAlmostEqual(gaps[len(gaps) // 2], 0.020, delta=0.005)  # median: 50 Hz
         # After the session, unit 21's Tilt is back (frames queued during the batch dropped).

@@ -1,0 +1,155 @@
+"""End-of-line batch: `calibrate --nodes` of 1, 4 and 16 simulated units on one vcan bus (issue 15):
+wall time (target: 16 units <= 1.2x one unit), the bus load the batch put on the wire, frames lost,
+and every unit's calibrated error at 20 random orientations.
+
+Run (from the repository root, after a build; vcan through the project's VM):
+  scripts/with-vcan /usr/bin/python3 bench/batch_bench.py [--units 1,4,16] [--seconds S]
+      [--orientations N] [--quick]
+Per batch size: N inclino-device processes (nodes 10.., one secret), `candump -L vcan0` for the
+whole batch, `inclino-gateway calibrate --nodes 10-.. --rig sim --seconds S --bitrate 250000`
+(the bus plan of gateway/bus_plan.hpp: Tilt and Accel paused, Raw every n-th sample's mean).
+The bus load comes from that capture through `inclino-gateway decode --stats` (worst-case
+stuffing, 250 kbit/s): the mean over the batch and the busiest whole second. Frames lost are the
+units' own counts (result.json: Raw frames lost or corrupt). Then every unit's sim rig is moved
+to the same random orientations (seed 7, within +-60 deg) over SDO and the mean of 100 of its
+Tilt frames (decoded by hand: int16 LE 0.01 deg, bytes 0-1 pitch, 2-3 roll) is compared with
+the rig's angles. Prints figures and BENCH-ROW lines; exit 1 only when a batch fails.
+INCLINO_BIN_DIR overrides build/bin."""
+
+import argparse
+import json
+import os
+import statistics
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+
+root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+os.environ.setdefault("INCLINO_SOURCE_DIR", root)
+os.environ.setdefault("INCLINO_BIN_DIR", os.path.join(root, "build", "bin"))
+sys.path.insert(0, os.path.join(root, "tests", "device_vcan"))
+import inclino_test_lib as lib  # noqa: E402  (starts devices, SDO, secrets)
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bench_rows import row  # noqa: E402
+
+ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+ap.add_argument("--units", default="1,4,16", help="batch sizes, comma-separated")
+ap.add_argument("--seconds", default="2", help="capture time per face, s (calibrate --seconds)")
+ap.add_argument("--orientations", type=int, default=20)
+ap.add_argument("--quick", action="store_true", help="1 and 2 units, 3 orientations (smoke run)")
+args = ap.parse_args()
+if args.quick:
+    args.units, args.orientations = "1,2", 3
+sizes = [int(x) for x in args.units.split(",")]
+gateway = os.path.join(os.environ["INCLINO_BIN_DIR"], "inclino-gateway")
+FILTER_WINDOW = 10  # samples of the moving average (0x2002 default)
+
+
+def load_of(log_path):
+    """(mean load %, busiest second's load %) at 250 kbit/s, worst-case stuffing, by decode."""
+    def stats(path):
+        p = subprocess.run([gateway, "decode", "--log", path, "--stats", "--json"],
+                           capture_output=True, text=True, check=True)
+        s = next(json.loads(x) for x in p.stdout.splitlines() if '"type":"stats"' in x)
+        return next(b["worst"] for b in s["bus_load_percent"] if b["bit_rate"] == 250000)
+    with open(log_path) as f:
+        lines = f.readlines()
+    seconds = {}
+    for line in lines:
+        seconds.setdefault(int(float(line[1:line.index(")")])), []).append(line)
+    busiest = 0.0
+    full = sorted(seconds)[1:-1]  # whole seconds only: the first and last are cut
+    for sec in full:
+        with tempfile.NamedTemporaryFile("w", suffix=".log", delete=False) as f:
+            # One extra frame at the next second's start makes the slice's span one second.
+            f.writelines(seconds[sec])
+            f.write(seconds[sec + 1][0] if sec + 1 in seconds else "")
+            path = f.name
+        busiest = max(busiest, stats(path) or 0.0)
+        os.unlink(path)
+    return stats(log_path), busiest
+
+
+def tilt_error(bus_, devs, orientations):
+    """{node: max |error| deg} over the orientations (pitch and roll)."""
+    sdos = {d.node: lib.Sdo(bus_, d.node) for d in devs}
+    worst = {d.node: 0.0 for d in devs}
+    for pitch, roll in orientations:
+        for d in devs:
+            sdos[d.node].write_float(0x5F00, 2, 0.0)
+            sdos[d.node].write_float(0x5F00, 1, pitch)
+            sdos[d.node].write_float(0x5F00, 2, roll)
+        # The writes are confirmed: after FILTER_WINDOW more samples each shows only the new
+        # orientation; then 100 frames (1 s) of each.
+        frames = lib.take_per_node(bus_, [d.node for d in devs], FILTER_WINDOW + 100, 120)
+        for d in devs:
+            tilt = [struct.unpack_from("<hh", bytes(m.data)) for m in frames[d.node][FILTER_WINDOW:]]
+            ep = statistics.mean(t[0] for t in tilt) / 100 - pitch
+            er = statistics.mean(t[1] for t in tilt) / 100 - roll
+            worst[d.node] = max(worst[d.node], abs(ep), abs(er))
+    return worst
+
+
+def run_batch(n):
+    secret = os.urandom(32)
+    bus_ = lib.bus("vcan0")
+    devs = []
+    try:
+        for i in range(n):
+            d = lib.Device(node=10 + i, seed=600 + i)
+            lib.write_secret(d.secret_file, secret)
+            d.secret = secret
+            d.start(bus_)
+            devs.append(d)
+        out = tempfile.mkdtemp(prefix=f"inclino-batch{n}-")
+        dump_path = os.path.join(out, "bus.log")
+        with open(dump_path, "wb") as dump_file:
+            dump = subprocess.Popen(["candump", "-L", "vcan0"], stdout=dump_file)
+            t0 = time.monotonic()
+            p = subprocess.run([gateway, "calibrate", "--can", "vcan0", "--nodes",
+                                f"10-{9 + n}", "--secret-file", devs[0].secret_file, "--rig",
+                                "sim", "--seconds", args.seconds, "--bitrate", "250000", "--out",
+                                out, "--json"], capture_output=True, text=True)
+            wall = time.monotonic() - t0
+            dump.terminate()
+            dump.wait(timeout=10)
+        if p.returncode != 0:
+            sys.exit(f"batch of {n} failed ({p.returncode}): {p.stderr[-3000:]}")
+        batch = json.loads(p.stdout)
+        lost = sum(u["result"]["capture"]["raw_lost"] + u["result"]["capture"]["raw_corrupt"]
+                   for u in batch["units"])
+        mean_load, busiest = load_of(dump_path)
+        errors = tilt_error(bus_, devs, lib.random_orientations(args.orientations, 60, seed=7))
+        return {"units": n, "wall_s": wall, "plan": batch["options"]["bus_plan"], "lost": lost,
+                "mean_load": mean_load, "busiest_load": busiest, "errors": errors,
+                "durations": [u["result"]["duration_s"] for u in batch["units"]]}
+    finally:
+        for d in devs:
+            d.stop()
+        bus_.shutdown()
+
+
+results = [run_batch(n) for n in sizes]
+print(f"calibrate --nodes, --rig sim --seconds {args.seconds} --bitrate 250000, default "
+      f"--verify; {os.uname().release} (under scripts/with-vcan: QEMU TCG)")
+print(f"{'units':>5} {'wall s':>7} {'vs 1':>6} {'divider':>7} {'plan %':>7} {'mean %':>7} "
+      f"{'busiest s %':>11} {'lost':>5} {'error max deg':>13} {'median':>7}")
+one = results[0]["wall_s"]
+for r in results:
+    e = list(r["errors"].values())
+    print(f"{r['units']:5d} {r['wall_s']:7.1f} {r['wall_s'] / one:6.2f} "
+          f"{r['plan']['raw_divider']:7d} {r['plan']['load_percent']:7.1f} {r['mean_load']:7.1f} "
+          f"{r['busiest_load']:11.1f} {r['lost']:5d} {max(e):13.4f} {statistics.median(e):7.4f}")
+for r in results:
+    e = list(r["errors"].values())
+    ratio = r["wall_s"] / one
+    row(f"batch of {r['units']}: wall time", r["wall_s"], "s", "one unit", one, ratio,
+        "<= 1.2 (16 units)" if r["units"] == 16 else "",
+        (ratio <= 1.2) if r["units"] == 16 else None,
+        f"Raw every {r['plan']['raw_divider']}. sample; busiest second {r['busiest_load']:.1f} % "
+        f"of 250 kbit/s (plan {r['plan']['load_percent']:.1f} %); {r['lost']} Raw frames lost")
+    row(f"batch of {r['units']}: calibrated error at {args.orientations} orientations, worst unit",
+        max(e), "deg", "", None, None, "", None, f"median unit {statistics.median(e):.4f} deg")

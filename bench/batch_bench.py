@@ -9,11 +9,13 @@ Per batch size: N inclino-device processes (nodes 10.., one secret), `candump -L
 whole batch, `inclino-gateway calibrate --nodes 10-.. --rig sim --seconds S --bitrate 250000`
 (the bus plan of gateway/bus_plan.hpp: Tilt and Accel paused, Raw every n-th sample's mean).
 The bus load comes from that capture through `inclino-gateway decode --stats` (worst-case
-stuffing, 250 kbit/s): the mean over the batch and the busiest whole second. Frames lost are the
+stuffing, 250 kbit/s): the mean over the batch and the busiest second while every unit was in its
+session (see load_of). Frames lost are the
 units' own counts (result.json: Raw frames lost or corrupt). Then every unit's sim rig is moved
 to the same random orientations (seed 7, within +-60 deg) over SDO and the mean of 100 of its
 Tilt frames (decoded by hand: int16 LE 0.01 deg, bytes 0-1 pitch, 2-3 roll) is compared with
-the rig's angles. Prints figures and BENCH-ROW lines; exit 1 only when a batch fails.
+the rig's angles, beside the largest predicted p95 upper bound of the units' certificates
+(0x2101:3). Prints figures and BENCH-ROW lines; exit 1 only when a batch fails.
 INCLINO_BIN_DIR overrides build/bin."""
 
 import argparse
@@ -48,28 +50,38 @@ gateway = os.path.join(os.environ["INCLINO_BIN_DIR"], "inclino-gateway")
 FILTER_WINDOW = 10  # samples of the moving average (0x2002 default)
 
 
-def load_of(log_path):
-    """(mean load %, busiest second's load %) at 250 kbit/s, worst-case stuffing, by decode."""
+def load_of(log_path, nodes):
+    """(mean load %, busiest second's load %) at 250 kbit/s, worst-case stuffing, by decode: the
+    mean over the whole capture, the busiest whole second while every unit was in its session
+    (from the last unit's first Raw frame to the first unit's last; after its store a unit's Tilt
+    runs at its default 100 Hz again, which is the bus of normal operation, not the batch's)."""
     def stats(path):
         p = subprocess.run([gateway, "decode", "--log", path, "--stats", "--json"],
                            capture_output=True, text=True, check=True)
         s = next(json.loads(x) for x in p.stdout.splitlines() if '"type":"stats"' in x)
         return next(b["worst"] for b in s["bus_load_percent"] if b["bit_rate"] == 250000)
     with open(log_path) as f:
-        lines = f.readlines()
-    seconds = {}
-    for line in lines:
-        seconds.setdefault(int(float(line[1:line.index(")")])), []).append(line)
+        lines = [(float(x[1:x.index(")")]), x) for x in f]
+    raw_ids = {f"{0x380 + n:03X}" for n in nodes}
+    raw = {}
+    for t, x in lines:
+        cid = x.split()[2].split("#")[0]
+        if cid in raw_ids:
+            raw.setdefault(cid, []).append(t)
+    begin = max(v[0] for v in raw.values())
+    end = min(v[-1] for v in raw.values())
     busiest = 0.0
-    full = sorted(seconds)[1:-1]  # whole seconds only: the first and last are cut
-    for sec in full:
+    sec = begin
+    while sec + 1.0 <= end:
         with tempfile.NamedTemporaryFile("w", suffix=".log", delete=False) as f:
-            # One extra frame at the next second's start makes the slice's span one second.
-            f.writelines(seconds[sec])
-            f.write(seconds[sec + 1][0] if sec + 1 in seconds else "")
+            # One frame at the next second's start makes the slice's span one second.
+            chunk = [x for t, x in lines if sec <= t <= sec + 1.0]
+            f.writelines(chunk)
             path = f.name
-        busiest = max(busiest, stats(path) or 0.0)
+        if len(chunk) > 1:
+            busiest = max(busiest, stats(path) or 0.0)
         os.unlink(path)
+        sec += 1.0
     return stats(log_path), busiest
 
 
@@ -121,11 +133,12 @@ def run_batch(n):
         batch = json.loads(p.stdout)
         lost = sum(u["result"]["capture"]["raw_lost"] + u["result"]["capture"]["raw_corrupt"]
                    for u in batch["units"])
-        mean_load, busiest = load_of(dump_path)
+        mean_load, busiest = load_of(dump_path, [d.node for d in devs])
         errors = tilt_error(bus_, devs, lib.random_orientations(args.orientations, 60, seed=7))
         return {"units": n, "wall_s": wall, "plan": batch["options"]["bus_plan"], "lost": lost,
                 "mean_load": mean_load, "busiest_load": busiest, "errors": errors,
-                "durations": [u["result"]["duration_s"] for u in batch["units"]]}
+                "durations": [u["result"]["duration_s"] for u in batch["units"]],
+                "p95_high": max(u["certificate_p95_high_deg"] or 0 for u in batch["units"])}
     finally:
         for d in devs:
             d.stop()
@@ -136,20 +149,24 @@ results = [run_batch(n) for n in sizes]
 print(f"calibrate --nodes, --rig sim --seconds {args.seconds} --bitrate 250000, default "
       f"--verify; {os.uname().release} (under scripts/with-vcan: QEMU TCG)")
 print(f"{'units':>5} {'wall s':>7} {'vs 1':>6} {'divider':>7} {'plan %':>7} {'mean %':>7} "
-      f"{'busiest s %':>11} {'lost':>5} {'error max deg':>13} {'median':>7}")
+      f"{'busiest s %':>11} {'lost':>5} {'error max deg':>13} {'median':>7} {'cert p95+':>9}")
 one = results[0]["wall_s"]
 for r in results:
     e = list(r["errors"].values())
     print(f"{r['units']:5d} {r['wall_s']:7.1f} {r['wall_s'] / one:6.2f} "
           f"{r['plan']['raw_divider']:7d} {r['plan']['load_percent']:7.1f} {r['mean_load']:7.1f} "
-          f"{r['busiest_load']:11.1f} {r['lost']:5d} {max(e):13.4f} {statistics.median(e):7.4f}")
+          f"{r['busiest_load']:11.1f} {r['lost']:5d} {max(e):13.4f} {statistics.median(e):7.4f} "
+          f"{r['p95_high']:9.4f}")
 for r in results:
     e = list(r["errors"].values())
     ratio = r["wall_s"] / one
     row(f"batch of {r['units']}: wall time", r["wall_s"], "s", "one unit", one, ratio,
         "<= 1.2 (16 units)" if r["units"] == 16 else "",
         (ratio <= 1.2) if r["units"] == 16 else None,
-        f"Raw every {r['plan']['raw_divider']}. sample; busiest second {r['busiest_load']:.1f} % "
+        f"Raw every {r['plan']['raw_divider']}. sample; busiest second in session "
+        f"{r['busiest_load']:.1f} % "
         f"of 250 kbit/s (plan {r['plan']['load_percent']:.1f} %); {r['lost']} Raw frames lost")
     row(f"batch of {r['units']}: calibrated error at {args.orientations} orientations, worst unit",
-        max(e), "deg", "", None, None, "", None, f"median unit {statistics.median(e):.4f} deg")
+        max(e), "deg", "the units' largest certificate p95 (upper bound)", r["p95_high"],
+        max(e) / r["p95_high"] if r["p95_high"] else None, "", None,
+        f"median unit {statistics.median(e):.4f} deg")

@@ -185,7 +185,8 @@ class Calibration {
   int mapping_ = 0;                                         // 0x2103:6
   Eigen::Matrix3d rotation_ = Eigen::Matrix3d::Identity();  // 0x2103:3..5
   int filter_window_ = 10;                                  // 0x2002
-  int accel_every_ = 0;  // snapshots: every n-th Accel frame (0: 0x2020 over SDO)
+  int accel_every_ = 0;      // snapshots: every n-th Accel frame (0: 0x2020 over SDO)
+  int raw_divider_now_ = 1;  // 0x2200:5 as last written (after a batch's capture: 100)
   std::pair<std::string, std::string> failure_;
   nlohmann::json result_;
   nlohmann::json placements_ = nlohmann::json::array();

@@ -37,10 +37,10 @@ std::string still_timeout(const VerifyTarget& t, int seconds) {
 }  // namespace
 
 bool Calibration::wait_samples(int samples) {
-  // One Raw frame per raw_divider samples; frames queued before the call are older samples.
+  // One Raw frame per raw_divider_now_ samples; frames queued before the call are older samples.
   for (bus::RxFrame rx; raw_bus_->receive(rx, 0) == bus::BusStatus::kOk;) {
   }
-  const int frames = (samples + o_.raw_divider - 1) / o_.raw_divider;
+  const int frames = (samples + raw_divider_now_ - 1) / raw_divider_now_;
   const auto raw_id = static_cast<std::uint32_t>(protocol::kRawBase + o_.node);
   const auto deadline = calibrate_mono_ms() + 5000;
   for (int seen = 0; seen < frames;) {

@@ -249,6 +249,7 @@ int Calibration::run() {
       !sdo_ok(sdo_->write(0x2200, 5, static_cast<std::uint32_t>(o_.raw_divider), 1),
               "start session (Raw divider)"))
     return fail(failure_.first, failure_.second, kExitBus);
+  raw_divider_now_ = o_.raw_divider;
   result_["bus"] = {{"raw_divider", o_.raw_divider},
                     {"raw_hz", kDeviceOdrHz / o_.raw_divider},
                     {"tilt_accel_paused", o_.quiet}};
@@ -355,6 +356,13 @@ int Calibration::run() {
   for (int r = 0; r < 4; ++r)
     result_["X"].push_back({sol.fit.X(r, 0), sol.fit.X(r, 1), sol.fit.X(r, 2)});
 
+  // A batch's units need no Raw after their capture: one frame a second (keeps the bus free for
+  // the write, commit and verification of sixteen units at once).
+  if (o_.quiet) {
+    if (!sdo_ok(sdo_->write(0x2200, 5, 100, 1), "write (slow the Raw stream)"))
+      return fail(failure_.first, failure_.second, kExitBus);
+    raw_divider_now_ = 100;
+  }
   lap("solve_ms");
   // 5. Write, commit, read back the CRC.
   show_state("write, commit");

@@ -6,7 +6,9 @@ Run (from the repository root, after a build; vcan through the project's VM):
   scripts/with-vcan /usr/bin/python3 bench/batch_bench.py [--units 1,4,16] [--seconds S]
       [--orientations N] [--quick]
 Per batch size: N inclino-device processes (nodes 10.., one secret), `candump -L vcan0` for the
-whole batch, `inclino-gateway calibrate --nodes 10-.. --rig sim --seconds S --bitrate 250000`
+whole batch, `inclino-gateway calibrate --nodes 10-.. --rig sim --seconds S --bitrate 250000
+--sdo-timeout-ms 5000` (sixteen emulated devices starting their sessions at once answered the
+seed read after more than the default 1 s in the TCG guest)
 (the bus plan of gateway/bus_plan.hpp: Tilt and Accel paused, Raw every n-th sample's mean).
 The bus load comes from that capture through `inclino-gateway decode --stats` (worst-case
 stuffing, 250 kbit/s): the mean over the batch and the busiest second while every unit was in its
@@ -28,14 +30,9 @@ import sys
 import tempfile
 import time
 
-root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-os.environ.setdefault("INCLINO_SOURCE_DIR", root)
-os.environ.setdefault("INCLINO_BIN_DIR", os.path.join(root, "build", "bin"))
-sys.path.insert(0, os.path.join(root, "tests", "device_vcan"))
-import inclino_test_lib as lib  # noqa: E402  (starts devices, SDO, secrets)
-
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from bench_rows import row  # noqa: E402
+from vcan_lib import lib  # noqa: E402  (starts devices, SDO, secrets)
 
 ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 ap.add_argument("--units", default="1,4,16", help="batch sizes, comma-separated")
@@ -124,12 +121,18 @@ def run_batch(n):
             p = subprocess.run([gateway, "calibrate", "--can", "vcan0", "--nodes",
                                 f"10-{9 + n}", "--secret-file", devs[0].secret_file, "--rig",
                                 "sim", "--seconds", args.seconds, "--bitrate", "250000", "--out",
-                                out, "--json"], capture_output=True, text=True)
+                                out, "--json", "--sdo-timeout-ms", "5000"],
+                               capture_output=True, text=True)
             wall = time.monotonic() - t0
             dump.terminate()
             dump.wait(timeout=10)
         if p.returncode != 0:
-            sys.exit(f"batch of {n} failed ({p.returncode}): {p.stderr[-3000:]}")
+            try:
+                why = {u["node"]: (u["failed_step"], u["error"])
+                       for u in json.loads(p.stdout)["units"] if not u["ok"]}
+            except (ValueError, KeyError):
+                why = p.stderr[-3000:]
+            sys.exit(f"batch of {n} failed ({p.returncode}): {why}")
         batch = json.loads(p.stdout)
         lost = sum(u["result"]["capture"]["raw_lost"] + u["result"]["capture"]["raw_corrupt"]
                    for u in batch["units"])

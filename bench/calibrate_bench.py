@@ -16,14 +16,9 @@ import subprocess
 import sys
 import tempfile
 
-root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-os.environ.setdefault("INCLINO_SOURCE_DIR", root)
-os.environ.setdefault("INCLINO_BIN_DIR", os.path.join(root, "build", "bin"))
-sys.path.insert(0, os.path.join(root, "tests", "device_vcan"))
-import inclino_test_lib as lib  # noqa: E402  (starts devices, writes secrets)
-
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from bench_rows import row  # noqa: E402
+from vcan_lib import lib  # noqa: E402  (starts devices, writes secrets)
 
 ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 ap.add_argument("--runs", type=int, default=3)

@@ -32,11 +32,7 @@ import can
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from bench_rows import row  # noqa: E402
 
-_root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-os.environ.setdefault("INCLINO_SOURCE_DIR", _root)
-os.environ.setdefault("INCLINO_BIN_DIR", os.path.join(_root, "build", "bin"))
-sys.path.insert(0, os.path.join(_root, "tests", "device_vcan"))
-import inclino_test_lib as lib  # noqa: E402  (its SDO client)
+from vcan_lib import lib  # noqa: E402  (its SDO client)
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)  # asm-generic/socket.h

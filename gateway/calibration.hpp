@@ -76,6 +76,7 @@ struct CalibrateOptions {
   // A batch's bus (gateway/bus_plan.hpp): --bitrate, --max-bus-load, and what the plan sets in
   // each unit's session: Raw every raw_divider-th sample (0x2200:5), Tilt and Accel paused
   // (0x2200:6 = 3 when quiet).
+  int sdo_timeout_ms = 1000;  // --sdo-timeout-ms: how long each SDO answer may take
   double bit_rate_bps = 250'000;
   double max_load_percent = 70;
   int raw_divider = 1;

@@ -145,7 +145,7 @@ int Calibration::run() {
   // The heartbeat, and the Tilt PDO that tells an operational node at once (nmt_master.hpp).
   raw_bus_->set_filters({{P::kHeartbeatBase + n, 0x7FF}, {P::kTiltBase + n, 0x7FF}});
   sdo_bus_->set_filters({{P::kSdoTxBase + n, 0x7FF}});
-  sdo_ = std::make_unique<SdoClient>(*sdo_bus_, o_.node);
+  sdo_ = std::make_unique<SdoClient>(*sdo_bus_, o_.node, o_.sdo_timeout_ms);
 
   // 1. Find the node, read identity and the current parameters.
   say("calibrate: looking for node %d on %s\n", o_.node, o_.iface.c_str());
@@ -545,6 +545,10 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
   sub->add_option("--first-node", *first_node,
                   "with --nodes auto: the node-ID of the first unit found (then +1, ...)")
       ->check(CLI::Range(1, 127))
+      ->capture_default_str();
+  sub->add_option("--sdo-timeout-ms", o->sdo_timeout_ms,
+                  "how long each SDO answer may take, ms (a slow device or a loaded emulator)")
+      ->check(CLI::Range(50, 60'000))
       ->capture_default_str();
   sub->add_option("--bitrate", o->bit_rate_bps,
                   "a batch's CAN bit rate, bit/s: the bus plan keeps the batch under "

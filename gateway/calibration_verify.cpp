@@ -69,8 +69,17 @@ bool Calibration::start_snapshots() {
                          {protocol::kAccelBase + n, 0x7FF},
                          {protocol::kHeartbeatBase + n, 0x7FF},
                          {protocol::kEmcyBase + n, 0x7FF}});
-  for (bus::RxFrame rx; raw_bus_->receive(rx, 0) == bus::BusStatus::kOk;) {
+  // A node that sends no Accel frame although 0x1801 says it should (a J1939-only node sends
+  // no TPDO but Raw) is read over SDO.
+  const auto accel_id = protocol::kAccelBase + n;
+  const auto deadline = calibrate_mono_ms() + std::max<std::int64_t>(1000, 3 * period_ms);
+  while (calibrate_mono_ms() < deadline) {
+    if (!keep_alive()) return false;
+    bus::RxFrame rx;
+    if (raw_bus_->receive(rx, 50) == bus::BusStatus::kOk && rx.frame.id == accel_id) return true;
   }
+  say("calibrate: no Accel frame from the node: verification readings over SDO\n");
+  accel_every_ = 0;
   return true;
 }
 

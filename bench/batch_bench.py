@@ -71,7 +71,8 @@ def load_of(log_path, nodes):
     sec = begin
     while sec + 1.0 <= end:
         with tempfile.NamedTemporaryFile("w", suffix=".log", delete=False) as f:
-            # One frame at the next second's start makes the slice's span one second.
+            # decode's span is the slice's first to last frame (just under 1 s: the load read
+            # is at most a frame period high).
             chunk = [x for t, x in lines if sec <= t <= sec + 1.0]
             f.writelines(chunk)
             path = f.name

@@ -36,7 +36,7 @@ struct BusPlan {
   bool fits = false;  // load_percent <= max_load_percent (false: even divider 100 is over)
 };
 
-// The bus one unit of a plan puts on the wire (raw_divider >= 1, quiet or not).
+// The bus all `in.units` units put on the wire with this divider (clamped to >= 1), paused or not.
 BusPlan bus_of(const BusPlanInput& in, int raw_divider, bool quiet);
 // The plan for `in` (see the top of this file).
 BusPlan plan_bus(const BusPlanInput& in);

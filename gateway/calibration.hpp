@@ -144,6 +144,10 @@ class Calibration {
   // Adds the wall time since the previous lap to timings_[key] (ms): the overhead split.
   void lap(const char* key);
   // --- verification (calibration_verify.cpp) ---
+  enum class FrameWait { kFrame, kTimeout, kFailed };
+  // The next frame with CAN-ID `id` on the Raw socket before deadline_ms (calibrate_mono_ms),
+  // keeping the session alive: kFrame (in `rx`), kTimeout, or kFailed (keep-alive, failure_ set).
+  FrameWait next_frame(std::uint32_t id, std::int64_t deadline_ms, bus::RxFrame& rx);
   // Waits until the device has taken `samples` more samples, counted by the session's Raw
   // frames; false with failure_ set.
   bool wait_samples(int samples);

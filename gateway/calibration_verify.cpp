@@ -36,6 +36,16 @@ std::string still_timeout(const VerifyTarget& t, int seconds) {
 
 }  // namespace
 
+Calibration::FrameWait Calibration::next_frame(std::uint32_t id, std::int64_t deadline_ms,
+                                               bus::RxFrame& rx) {
+  while (calibrate_mono_ms() < deadline_ms) {
+    if (!keep_alive()) return FrameWait::kFailed;
+    if (raw_bus_->receive(rx, 50) == bus::BusStatus::kOk && rx.frame.id == id)
+      return FrameWait::kFrame;
+  }
+  return FrameWait::kTimeout;
+}
+
 bool Calibration::wait_samples(int samples) {
   // One Raw frame per raw_divider_now_ samples; frames queued before the call are older samples.
   for (bus::RxFrame rx; raw_bus_->receive(rx, 0) == bus::BusStatus::kOk;) {
@@ -43,14 +53,12 @@ bool Calibration::wait_samples(int samples) {
   const int frames = (samples + raw_divider_now_ - 1) / raw_divider_now_;
   const auto raw_id = static_cast<std::uint32_t>(protocol::kRawBase + o_.node);
   const auto deadline = calibrate_mono_ms() + 5000;
-  for (int seen = 0; seen < frames;) {
-    if (calibrate_mono_ms() > deadline) {
-      failure_ = {"verify positions", "the device's Raw frames stopped"};
-      return false;
-    }
-    if (!keep_alive()) return false;
+  for (int seen = 0; seen < frames; ++seen) {
     bus::RxFrame rx;
-    if (raw_bus_->receive(rx, 50) == bus::BusStatus::kOk && rx.frame.id == raw_id) ++seen;
+    const FrameWait got = next_frame(raw_id, deadline, rx);
+    if (got == FrameWait::kTimeout)
+      failure_ = {"verify positions", "the device's Raw frames stopped"};
+    if (got != FrameWait::kFrame) return false;
   }
   return true;
 }
@@ -71,13 +79,10 @@ bool Calibration::start_snapshots() {
                          {protocol::kEmcyBase + n, 0x7FF}});
   // A node that sends no Accel frame although 0x1801 says it should (a J1939-only node sends
   // no TPDO but Raw) is read over SDO.
-  const auto accel_id = protocol::kAccelBase + n;
   const auto deadline = calibrate_mono_ms() + std::max<std::int64_t>(1000, 3 * period_ms);
-  while (calibrate_mono_ms() < deadline) {
-    if (!keep_alive()) return false;
-    bus::RxFrame rx;
-    if (raw_bus_->receive(rx, 50) == bus::BusStatus::kOk && rx.frame.id == accel_id) return true;
-  }
+  bus::RxFrame rx;
+  const FrameWait first = next_frame(protocol::kAccelBase + n, deadline, rx);
+  if (first != FrameWait::kTimeout) return first == FrameWait::kFrame;
   say("calibrate: no Accel frame from the node: verification readings over SDO\n");
   accel_every_ = 0;
   return true;
@@ -89,13 +94,11 @@ bool Calibration::snapshot(Eigen::Vector3d& g_housing) {
     const auto accel_id = static_cast<std::uint32_t>(protocol::kAccelBase + o_.node);
     const auto deadline = calibrate_mono_ms() + 5000;
     for (int seen = 0; seen < accel_every_;) {
-      if (calibrate_mono_ms() > deadline) {
-        failure_ = {"verify positions", "the device's Accel frames stopped"};
-        return false;
-      }
-      if (!keep_alive()) return false;
       bus::RxFrame rx;
-      if (raw_bus_->receive(rx, 50) != bus::BusStatus::kOk || rx.frame.id != accel_id) continue;
+      const FrameWait got = next_frame(accel_id, deadline, rx);
+      if (got == FrameWait::kTimeout)
+        failure_ = {"verify positions", "the device's Accel frames stopped"};
+      if (got != FrameWait::kFrame) return false;
       const auto a = protocol::decode_accel(o_.node, rx.frame);
       if (!a) continue;  // a corrupt frame is no reading
       if (++seen == accel_every_) body = {a->ax_g, a->ay_g, a->az_g};

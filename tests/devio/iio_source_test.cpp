@@ -1,13 +1,12 @@
 #include "device/iio_source.hpp"
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
 #include <cstdio>
 #include <limits>
 
 #include "calib/mounting.hpp"
+#include "tests/cli_run.hpp"
 #include "tests/devio/devio_test_util.hpp"
 
 namespace inclino::device {
@@ -238,23 +237,11 @@ TEST(IioSource, MountMatrixBecomesAMappingOrIsRefused) {
 }
 
 // The command line: inclino-device exits 2 with the message, not SIGABRT.
-struct Run {
-  int status = -1;  // exit status; -1 when killed by a signal
-  std::string out;
-};
+using testutil::Run;
 
 Run run_device(const std::string& args) {
-  Run r;
-  const std::string cmd =
-      "timeout 20 " + std::string(INCLINO_BINARY_DIR) + "/bin/inclino-device " + args + " 2>&1";
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (p == nullptr) return r;
-  std::array<char, 4096> buf{};
-  std::size_t n;
-  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int st = ::pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
+  return testutil::run_shell("timeout 20 " + std::string(INCLINO_BINARY_DIR) +
+                             "/bin/inclino-device " + args);
 }
 
 TEST(IioSourceCli, ARateBeyondTheLoopsRangeExitsWithStatus2) {

@@ -142,17 +142,22 @@ class CalibrateBatchTest(unittest.TestCase):
         with open(dump_path) as f:
             for line in f:
                 stamp, _, frame = line.split()
-                frames.append((float(stamp.strip("()")), int(frame.split("#")[0], 16)))
-        raw = [t for t, cid in frames if cid == 0x395]
+                cid, data = frame.split("#")
+                frames.append((float(stamp.strip("()")), int(cid, 16), data))
+        raw = [t for t, cid, _ in frames if cid == 0x395]
         self.assertGreater(len(raw), 100, "candump saw too few Raw frames of unit 21")
-        first, last = raw[0], raw[-1]
-        inside = [(t, cid) for t, cid in frames if first <= t <= last]
+        # The pause holds from unit 21's answer to the write 0x2200:6 = 3 (SDO response 0x595,
+        # 60 00 22 06), which follows the session's start and its first Raw frames.
+        paused = [t for t, cid, data in frames if cid == 0x595 and data.startswith("60002206")]
+        self.assertTrue(paused, "candump saw no answer to unit 21's 0x2200:6 write")
+        first, last = paused[0], raw[-1]
+        inside = [(t, cid) for t, cid, _ in frames if first <= t <= last]
         self.assertEqual([cid for _, cid in inside].count(0x195), 0)
         # Accel is back only for the verification positions (the gateway's snapshots), after
         # the six faces' captures: 6 x 2 s of samples at the least.
         accel = [t for t, cid in inside if cid == 0x295]
         self.assertGreater(len(accel), 0, "no Accel frames for the verification")
-        self.assertGreaterEqual(accel[0] - first, 12.0)
+        self.assertGreaterEqual(accel[0] - raw[0], 12.0)
         gaps = sorted(b - a for a, b in zip(raw, raw[1:]))
         self.assertAlmostEqual(gaps[len(gaps) // 2], 0.020, delta=0.005)  # median: 50 Hz
         # After the session, unit 21's Tilt is back (frames queued during the batch dropped).

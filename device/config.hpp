@@ -2,9 +2,11 @@
 // and the configuration reachable over SDO and Modbus. Plain data; defaults are factory values.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <string_view>
 
 namespace inclino::device {
 
@@ -24,8 +26,25 @@ struct TpdoConfig {
   friend bool operator==(const TpdoConfig&, const TpdoConfig&) = default;
 };
 
-// The accuracy certificate of the calibration in use (0x2101), written by the gateway between
-// the commit and the store; 0.001 degree units (0 everywhere: none).
+// Bytes of one text of the calibration record (0x2101:13..15, the OD entries' max length).
+inline constexpr std::size_t kRecordTextBytes = 32;
+
+// A stored text of at most kRecordTextBytes (a VISIBLE_STRING entry), as plain data.
+struct RecordText {
+  std::array<char, kRecordTextBytes> chars{};  // the text, then zeros
+  std::uint8_t length = 0;
+  std::string_view view() const { return {chars.data(), length}; }
+  // Takes `text`, cut to kRecordTextBytes (the OD entry refuses longer writes before this).
+  void assign(std::string_view text) {
+    chars.fill('\0');
+    length = static_cast<std::uint8_t>(std::min(text.size(), chars.size()));
+    std::copy_n(text.data(), length, chars.data());
+  }
+  friend bool operator==(const RecordText&, const RecordText&) = default;
+};
+
+// The accuracy certificate and traceability record of the calibration in use (0x2101), written
+// by the gateway between the commit and the store; 0.001 degree units (0 everywhere: none).
 struct CertificateConfig {
   std::uint16_t sigma_mdeg = 0;
   std::uint16_t p95_mdeg = 0;
@@ -35,6 +54,15 @@ struct CertificateConfig {
   std::uint16_t verify_error_mdeg = 0;
   std::uint32_t calib_crc = 0;  // CRC-32 of the 0x2100 set it describes
   std::uint32_t time_s = 0;     // when it was made, s since 1970 UTC (0: not recorded)
+  // The record (0x2101:9..15): the capture's temperature (0.01 degC, -32768 none), the fit's
+  // residuals (0.001 mg), the CRC-32 of its capture log, and who and what made it.
+  std::int16_t temperature_cdegc = -32768;
+  std::uint16_t residual_rms_ug = 0;
+  std::uint16_t residual_max_ug = 0;
+  std::uint32_t capture_crc = 0;
+  RecordText gateway_version;
+  RecordText station;
+  RecordText operator_name;
   friend bool operator==(const CertificateConfig&, const CertificateConfig&) = default;
 };
 

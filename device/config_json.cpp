@@ -19,7 +19,7 @@ using nlohmann::json;
 // plain OD field (calibration, identity, enable bits, the Modbus line in physical units) are
 // listed here. A field added to DeviceConfig goes into one of the two, and since older files lack
 // it, the store format version is bumped with a default for the older version (param_store.cpp).
-static_assert(sizeof(DeviceConfig) == 220, "DeviceConfig changed: update config_json.cpp");
+static_assert(sizeof(DeviceConfig) == 332, "DeviceConfig changed: update config_json.cpp");
 
 namespace {
 
@@ -66,7 +66,7 @@ std::set<std::string_view> all_keys() {
                                   "modbus_baud",      "modbus_parity"};
   for (const char* k : kTpdoEnabledKeys) keys.insert(k);
   for (const OdBinding& b : od_bindings())
-    if (b.field && !b.store_key.empty()) keys.insert(b.store_key);
+    if ((b.field || b.text) && !b.store_key.empty()) keys.insert(b.store_key);
   return keys;
 }
 
@@ -142,9 +142,16 @@ void to_json(json& j, const DeviceConfig& c) {
     if (!b.field || b.store_key.empty()) continue;
     j[std::string(b.store_key)] = std::llround(b.field->get(c));
   }
+  for (const OdBinding& b : od_bindings())
+    if (b.text && !b.store_key.empty()) j[std::string(b.store_key)] = std::string(b.text->get(c));
 }
 
 namespace {
+
+// Keys that v4 added (the calibration record 0x2101:9..15).
+const std::set<std::string_view> kV4Keys{
+    "cert_temperature_cdegc", "cert_residual_rms_ug", "cert_residual_max_ug", "cert_capture_crc",
+    "cert_gateway_version",   "cert_station",         "cert_operator"};
 
 // Keys that v3 added (certificate 0x2101, temperature compensation 0x2102, mounting 0x2103,
 // Modbus word order 0x2600:4, J1939 0x2700).
@@ -155,6 +162,7 @@ bool new_in_v3(std::string_view key) {
 
 // Whether `key` must be present in a file of `version`.
 bool required(std::string_view key, int version) {
+  if (kV4Keys.contains(key)) return version >= 4;
   if (new_in_v3(key)) return version >= 3;
   return version >= 2 || kV1Keys.contains(key);
 }
@@ -219,6 +227,23 @@ DeviceConfig config_from_json(const json& j, int version) {
     b.field->set(c, static_cast<double>(get_int<long long>(j, r)));
   }
 
+  // The texts: the OD entry's length and characters (protocol::check_write_bytes).
+  for (const OdBinding& b : od_bindings()) {
+    if (!b.text || b.store_key.empty()) continue;
+    const std::string key(b.store_key);
+    if (!j.contains(key) && !required(key, version)) continue;
+    const json& v = field(j, key.c_str());
+    if (!v.is_string()) structural(key + " is not a string");
+    const auto text = v.get<std::string>();
+    const auto entry = protocol::find_entry(b.index, b.sub);
+    if (!entry) structural("internal: no OD entry for " + key);
+    if (static_cast<double>(text.size()) > (*entry)->max)
+      out_of_range(key + " is " + std::to_string(text.size()) + " bytes, more than " +
+                   std::to_string(static_cast<long long>((*entry)->max)));
+    if (!protocol::visible_text(text)) out_of_range(key + " holds a character outside 0x20..0x7E");
+    b.text->set(c, text);
+  }
+
   // The write rules of the entries whose range alone says too little (od_bindings.cpp).
   static constexpr std::array<const char*, 4> kTypeKeys{
       "tilt_transmission_type", "accel_transmission_type", "raw_transmission_type",
@@ -252,7 +277,7 @@ DeviceConfig config_from_json(const json& j, int version) {
 }
 
 void from_json(const json& j, DeviceConfig& out) {
-  out = config_from_json(j, 3);
+  out = config_from_json(j, 4);
 }
 
 std::string config_range_error(const DeviceConfig& c) {

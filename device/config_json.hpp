@@ -23,9 +23,10 @@ class ConfigJsonError : public std::runtime_error {
   bool out_of_range_;
 };
 
-// Every field, by its C++ name; calibration as an array of 12 numbers, parity as "N"/"E"/"O".
+// Every field, by its store key (the texts as JSON strings); calibration as an array of 12 numbers,
+// parity as "N"/"E"/"O".
 void to_json(nlohmann::json& j, const DeviceConfig& config);
-// The configuration in a store file of format `version` (1 or 2): every field of that version
+// The configuration in a store file of format `version` (1 to 4): every field of that version
 // and no unknown key; fields newer than the version take their defaults. Throws ConfigJsonError.
 DeviceConfig config_from_json(const nlohmann::json& j, int version);
 // config_from_json of the current format.

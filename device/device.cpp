@@ -519,7 +519,7 @@ P::Status Device::sdo_write(P::SdoAddress address, std::span<const std::uint8_t>
   const auto entry = P::find_entry(address.index, address.sub);
   if (!entry) return entry.error();
   const P::OdEntry& e = **entry;
-  if (e.type == P::DataType::kOctetString) {
+  if (e.type == P::DataType::kOctetString || e.type == P::DataType::kVisibleString) {
     if (!size_indicated) return Error::kLengthMismatch;  // an expedited 4 bytes: no length
     return write_entry_bytes(e, data, now_us, Channel::kCan);
   }

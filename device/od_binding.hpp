@@ -48,6 +48,12 @@ using OdReadHook = protocol::Result<std::uint32_t> (*)(const OdCall&, const prot
 using OdWriteHook = protocol::Status (*)(const OdCall&, const protocol::OdEntry&, double value,
                                          std::uint32_t data);
 
+// A DeviceConfig text field of a writable VISIBLE_STRING entry (0x2101:13..15).
+struct OdText {
+  std::string_view (*get)(const DeviceConfig&);
+  void (*set)(DeviceConfig&, std::string_view);
+};
+
 // OCTET_STRING entries: reads and writes of their bytes.
 using OdReadBytesHook = protocol::Result<std::vector<std::uint8_t>> (*)(const OdCall&,
                                                                         const protocol::OdEntry&);
@@ -63,6 +69,7 @@ struct OdBinding {
   std::string_view store_key = {};         // the parameter store's JSON key of a stored field
   OdReadBytesHook read_bytes = nullptr;    // OCTET_STRING entries
   OdWriteBytesHook write_bytes = nullptr;  // OCTET_STRING entries
+  std::optional<OdText> text;              // storage of a writable VISIBLE_STRING entry
 };
 
 // Every binding, in the order of the protocol table.
@@ -81,7 +88,8 @@ protocol::Status od_write(const OdCall& call, const protocol::OdEntry& entry, st
 // characters, an OCTET_STRING's bytes.
 protocol::Result<std::vector<std::uint8_t>> od_read_bytes(const OdCall& call,
                                                           const protocol::OdEntry& entry);
-// Writes the bytes of an OCTET_STRING `entry` after the table's checks (check_write_bytes).
+// Writes the bytes of an OCTET_STRING or writable VISIBLE_STRING `entry` after the table's checks
+// (check_write_bytes).
 protocol::Status od_write_bytes(const OdCall& call, const protocol::OdEntry& entry,
                                 std::span<const std::uint8_t> data);
 

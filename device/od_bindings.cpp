@@ -34,6 +34,12 @@ namespace {
         }                                                                          \
   }
 
+#define INCLINO_TEXT(member)                                                   \
+  OdText {                                                                     \
+    [](const DeviceConfig& c) -> std::string_view { return c.member.view(); }, \
+        [](DeviceConfig& c, std::string_view v) { c.member.assign(v); }        \
+  }
+
 std::uint32_t enc(const P::OdEntry& e, double v) {
   return P::encode_value(e.type, v);
 }
@@ -426,20 +432,40 @@ P::Status write_rig(const OdCall& c, const P::OdEntry& e, double v, std::uint32_
   return P::Ok{};
 }
 
-// Shorthands for the table below.
+// Shorthands for the table below. The general one: storage, hooks, store key.
+OdBinding bind(std::uint16_t i, std::uint8_t s, std::optional<OdField> f, OdReadHook r,
+               OdWriteHook w, std::string_view key) {
+  OdBinding b{};
+  b.index = i;
+  b.sub = s;
+  b.field = f;
+  b.read = r;
+  b.write = w;
+  b.store_key = key;
+  return b;
+}
 OdBinding field(std::uint16_t i, std::uint8_t s, OdField f, std::string_view key) {
-  return OdBinding{i, s, f, nullptr, nullptr, key};
+  return bind(i, s, f, nullptr, nullptr, key);
 }
 OdBinding hook(std::uint16_t i, std::uint8_t s, OdReadHook r, OdWriteHook w = nullptr) {
-  return OdBinding{i, s, std::nullopt, r, w, {}};
+  return bind(i, s, std::nullopt, r, w, {});
 }
 // An OCTET_STRING entry.
 OdBinding bytes(std::uint16_t i, std::uint8_t s, OdReadBytesHook r, OdWriteBytesHook w = nullptr) {
-  return OdBinding{i, s, std::nullopt, nullptr, nullptr, {}, r, w};
+  OdBinding b = bind(i, s, std::nullopt, nullptr, nullptr, {});
+  b.read_bytes = r;
+  b.write_bytes = w;
+  return b;
+}
+// A stored text (a writable VISIBLE_STRING).
+OdBinding text(std::uint16_t i, std::uint8_t s, OdText f, std::string_view key) {
+  OdBinding b = bind(i, s, std::nullopt, nullptr, nullptr, key);
+  b.text = f;
+  return b;
 }
 // A stored field whose writes a hook checks first.
 OdBinding checked(std::uint16_t i, std::uint8_t s, OdField f, OdWriteHook w, std::string_view key) {
-  return OdBinding{i, s, f, nullptr, w, key};
+  return bind(i, s, f, nullptr, w, key);
 }
 
 template <std::size_t kTpdo>
@@ -447,12 +473,8 @@ void tpdo_bindings(std::vector<OdBinding>& t, std::string_view name, std::string
                    std::string_view type_key, std::string_view inhibit_key,
                    std::string_view sync_key) {
   const auto i = static_cast<std::uint16_t>(0x1800 + kTpdo);
-  t.push_back(OdBinding{i,
-                        1,
-                        INCLINO_FIELD(tpdo[kTpdo].enabled),
-                        read_tpdo_cob_id<kTpdo>,
-                        write_tpdo_cob_id<kTpdo>,
-                        {}});
+  t.push_back(bind(i, 1, INCLINO_FIELD(tpdo[kTpdo].enabled), read_tpdo_cob_id<kTpdo>,
+                   write_tpdo_cob_id<kTpdo>, {}));
   t.push_back(checked(i, 2, INCLINO_FIELD(tpdo[kTpdo].transmission_type),
                       write_transmission_type<kTpdo>, type_key));
   t.push_back(
@@ -472,7 +494,7 @@ std::vector<OdBinding> make_bindings() {
   t.push_back(hook(0x1010, 1, nullptr, write_store));
   t.push_back(hook(0x1011, 1, nullptr, write_restore));
   t.push_back(
-      OdBinding{0x1014, 0, INCLINO_FIELD(emcy_enabled), read_emcy_cob_id, write_emcy_cob_id, {}});
+      bind(0x1014, 0, INCLINO_FIELD(emcy_enabled), read_emcy_cob_id, write_emcy_cob_id, {}));
   t.push_back(field(0x1015, 0, INCLINO_FIELD(emcy_inhibit_100us), "emcy_inhibit_100us"));
   t.push_back(field(0x1017, 0, INCLINO_FIELD(heartbeat_ms), "heartbeat_ms"));
   t.push_back(hook(0x1018, 4, read_serial));
@@ -523,6 +545,16 @@ std::vector<OdBinding> make_bindings() {
       field(0x2101, 6, INCLINO_FIELD(certificate.verify_error_mdeg), "cert_verify_error_mdeg"));
   t.push_back(field(0x2101, 7, INCLINO_FIELD(certificate.calib_crc), "cert_calib_crc"));
   t.push_back(field(0x2101, 8, INCLINO_FIELD(certificate.time_s), "cert_time"));
+  t.push_back(
+      field(0x2101, 9, INCLINO_FIELD(certificate.temperature_cdegc), "cert_temperature_cdegc"));
+  t.push_back(
+      field(0x2101, 10, INCLINO_FIELD(certificate.residual_rms_ug), "cert_residual_rms_ug"));
+  t.push_back(
+      field(0x2101, 11, INCLINO_FIELD(certificate.residual_max_ug), "cert_residual_max_ug"));
+  t.push_back(field(0x2101, 12, INCLINO_FIELD(certificate.capture_crc), "cert_capture_crc"));
+  t.push_back(text(0x2101, 13, INCLINO_TEXT(certificate.gateway_version), "cert_gateway_version"));
+  t.push_back(text(0x2101, 14, INCLINO_TEXT(certificate.station), "cert_station"));
+  t.push_back(text(0x2101, 15, INCLINO_TEXT(certificate.operator_name), "cert_operator"));
   t.push_back(field(0x2102, 1, INCLINO_FIELD(thermal.reference_cdegc), "tc_reference_cdegc"));
   t.push_back(field(0x2102, 2, INCLINO_FIELD(thermal.offset_ulsb_per_c[0]), "tc_offset_x"));
   t.push_back(field(0x2102, 3, INCLINO_FIELD(thermal.offset_ulsb_per_c[1]), "tc_offset_y"));
@@ -648,8 +680,12 @@ P::Status od_write(const OdCall& call, const P::OdEntry& entry, std::uint32_t da
 
 P::Result<std::vector<std::uint8_t>> od_read_bytes(const OdCall& call, const P::OdEntry& entry) {
   if (auto s = P::check_read(entry); !s) return s.error();
-  if (entry.type == P::DataType::kVisibleString)
-    return std::vector<std::uint8_t>(entry.text.begin(), entry.text.end());
+  if (entry.type == P::DataType::kVisibleString) {
+    const OdBinding* b = find_binding(entry.index, entry.sub);
+    const std::string_view text =
+        b != nullptr && b->text ? b->text->get(call.state.config) : entry.text;
+    return std::vector<std::uint8_t>(text.begin(), text.end());
+  }
   if (entry.type == P::DataType::kOctetString) {
     const OdBinding* b = find_binding(entry.index, entry.sub);
     if (b == nullptr || b->read_bytes == nullptr) return Error::kNoData;
@@ -667,8 +703,14 @@ P::Status od_write_bytes(const OdCall& call, const P::OdEntry& entry,
                          std::span<const std::uint8_t> data) {
   const auto& sec = call.state.security_of(call.channel == Channel::kModbus);
   const bool unlocked = sec && sec->unlocked(call.now_us);
-  if (auto st = P::check_write_bytes(entry, data.size(), unlocked); !st) return st;
+  if (auto st = P::check_write_bytes(entry, data, unlocked); !st) return st;
   const OdBinding* b = find_binding(entry.index, entry.sub);
+  if (b != nullptr && b->text) {
+    if (data.size() > kRecordTextBytes) return Error::kLengthTooHigh;
+    b->text->set(call.state.config, {reinterpret_cast<const char*>(data.data()), data.size()});
+    after_write(call, entry, unlocked);
+    return P::Ok{};
+  }
   if (b == nullptr || b->write_bytes == nullptr) return Error::kReadOnly;
   const auto st = b->write_bytes(call, entry, data);
   if (st) after_write(call, entry, unlocked);
@@ -680,6 +722,7 @@ void copy_stored_fields(std::span<const std::pair<std::uint16_t, std::uint8_t>> 
   for (const auto& [index, sub] : entries) {
     const OdBinding* b = find_binding(index, sub);
     if (b != nullptr && b->field) b->field->set(to, b->field->get(from));
+    if (b != nullptr && b->text) b->text->set(to, b->text->get(from));
   }
 }
 

@@ -1,12 +1,12 @@
 // The power-cut-safe parameter store (SPEC §4 0x1010, issue 5): DeviceConfig in a versioned,
 // CRC-checked file, the previous generation kept beside it.
 //
-// File format (v3; v1 files, which lack the CANopen communication settings, and v2 files, which
-// lack the certificate 0x2101, the temperature compensation 0x2102 and the mounting 0x2103, are
-// read too, the missing fields at their defaults),
-// human-inspectable:
+// File format (v4; v1 files, which lack the CANopen communication settings, v2 files, which lack
+// the certificate 0x2101, the temperature compensation 0x2102 and the mounting 0x2103, and v3
+// files, which lack the calibration record 0x2101:9..15, are read too, the missing fields at
+// their defaults), human-inspectable:
 //
-//   inclino-store v3 gen=<G> crc32=<8 hex digits> len=<L>\n
+//   inclino-store v4 gen=<G> crc32=<8 hex digits> len=<L>\n
 //   <body: exactly L bytes of JSON, ending in \n>
 //
 //   G is the generation (decimal, 1 for the first store, +1 for each store; after
@@ -64,7 +64,7 @@
 
 namespace inclino::device {
 
-inline constexpr int kStoreFormatVersion = 3;  // v1 and v2 files are read too (older fields)
+inline constexpr int kStoreFormatVersion = 4;  // v1, v2 and v3 files are read too (older fields)
 
 // What was found in one store file.
 enum class FileStatus : std::uint8_t {
@@ -73,7 +73,7 @@ enum class FileStatus : std::uint8_t {
   kUnreadable,   // exists but cannot be read (permissions, I/O error, too large)
   kTruncated,    // empty, header line incomplete, or body shorter than len
   kBadMagic,     // does not start with "inclino-store "
-  kBadVersion,   // a version other than v1, v2 or v3
+  kBadVersion,   // a version other than v1 to v4
   kCrcMismatch,  // body CRC-32 differs from the header's
   kParseError,   // malformed header, body not JSON, missing/unknown field, wrong type
   kOutOfRange,   // a field outside its range

@@ -14,7 +14,8 @@
 //     with every reason, nothing written
 //   5 write 0x2100:1..12, commit with the CRC-32, read back 0x2100:13; write the temperature
 //     compensation 0x2102; check the verification positions (gateway/verify_positions.hpp); write
-//     the certificate 0x2101 (with the time); store (which ends the session)
+//     the certificate 0x2101:1..8 (with the time) and the record 0x2101:9..15
+//     (gateway/calibration_record.hpp); store (which ends the session)
 //   6 report before/after; --out DIR keeps capture.log, result.json, report.html, report.svg;
 //     result.json's "timings" holds each step's wall time and, per face, settling and capture
 // Any failing step ends the session, so the device keeps its old parameters (the session puts
@@ -56,7 +57,8 @@ struct CalibrateOptions {
   std::string iface = "vcan0";
   int node = 1;
   std::vector<int> nodes;  // --nodes: a batch (gateway/calibration_batch.hpp); empty: `node`
-  std::string station, operator_name;  // --station, --operator: the batch report's
+  // --station, --operator: the record's (0x2101:14, :15) and the batch report's.
+  std::string station, operator_name;
   std::string secret_file;
   std::string rig;  // "" (operator) or "sim"
   double rig_error_deg = 0;
@@ -162,6 +164,11 @@ class Calibration {
   int verify_positions(double predicted_deg, std::vector<VerifyResult>& out);
   // report.html and report.svg in --out DIR (nothing without --out).
   void write_report(const std::vector<PositionResidual>& rows);
+  // --- the record (calibration_record.cpp) ---
+  // Writes the traceability record 0x2101:9..15 and result.json's "record"; 0 or the exit
+  // status of the failure.
+  int write_record(std::optional<double> temperature_c, double residual_rms_mg,
+                   const std::vector<PositionResidual>& rows);
 
   CalibrateOptions o_;
   BatchLink* batch_ = nullptr;
@@ -170,7 +177,13 @@ class Calibration {
   std::unique_ptr<bus::SocketCan> sdo_bus_, raw_bus_;
   std::unique_ptr<SdoClient> sdo_;
   std::unique_ptr<CaptureController> ctl_;
+  // capture.log (--out) and the CRC-32 of its bytes, which the record keeps (0x2101:12): every
+  // line of the capture goes through log_line(); seal_capture_log() ends it after the last face.
+  void log_line(std::string_view line);
+  void seal_capture_log();
   std::ofstream log_;
+  std::uint32_t capture_crc_ = 0;
+  bool capture_sealed_ = false;
   std::optional<crypto::Secret> secret_;
   std::uint32_t serial_ = 0, token_ = 0;
   RawStream stream_;

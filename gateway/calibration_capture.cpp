@@ -1,6 +1,7 @@
 // `calibrate`, the capture of the six faces (gateway/calibration.hpp, step 3).
 #include <fmt/format.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include <cmath>
 #include <cstdio>
@@ -30,6 +31,23 @@ std::optional<double> Calibration::read_temperature() {
   return centi / 100.0;
 }
 
+void Calibration::log_line(std::string_view line) {
+  if (capture_sealed_) return;
+  const auto crc_of = [this](std::string_view bytes) {
+    capture_crc_ = static_cast<std::uint32_t>(::crc32(capture_crc_,
+                                                      reinterpret_cast<const Bytef*>(bytes.data()),
+                                                      static_cast<uInt>(bytes.size())));
+  };
+  crc_of(line);
+  crc_of("\n");
+  if (log_) log_ << line << "\n";
+}
+
+void Calibration::seal_capture_log() {
+  capture_sealed_ = true;
+  if (log_) log_.flush();
+}
+
 bool Calibration::keep_alive() {
   if (calibrate_mono_ms() - last_keepalive_ms_ < 1000) return true;
   last_keepalive_ms_ = calibrate_mono_ms();
@@ -43,7 +61,7 @@ std::optional<CaptureStatus> Calibration::pump(int timeout_ms, bool* received) {
   bus::RxFrame rx;
   if (raw_bus_->receive(rx, timeout_ms) != bus::BusStatus::kOk) return std::nullopt;
   if (received != nullptr) *received = true;
-  if (log_) log_ << P::format_candump({rx.time_us, o_.iface, rx.frame}) << "\n";
+  log_line(P::format_candump({rx.time_us, o_.iface, rx.frame}));
   if (P::node_of(P::kRawBase, rx.frame) != o_.node) return std::nullopt;
   const auto raw = P::decode_raw(o_.node, rx.frame);
   if (!raw) {
@@ -83,7 +101,7 @@ int Calibration::check_face(calib::Position face) {
   if (why.empty()) return 1;
   ++faces_refused_;
   ctl_->discard(face);
-  if (log_) log_ << "# discard " << name << ": " << why << "\n";
+  log_line("# discard " + name + ": " + why);
   if (++refusals_[calib::index_of(face)] >= 3) {
     failure_ = {"capture " + name, "face refused 3 times: " + why};
     return -1;

@@ -20,6 +20,7 @@
 #include "calib/thermal.hpp"
 #include "gateway/calibration.hpp"
 #include "gateway/calibration_batch.hpp"
+#include "gateway/calibration_record.hpp"
 #include "gateway/capture_log.hpp"
 #include "gateway/commands.hpp"
 #include "gateway/common.hpp"
@@ -125,8 +126,6 @@ int Calibration::run() {
     if (ec) return fail("prepare", o_.out_dir + ": " + ec.message(), kExitInput);
     log_.open(o_.out_dir + "/capture.log");
     if (!log_) return fail("prepare", o_.out_dir + "/capture.log: cannot write", kExitInput);
-    // The Raw frames' rate, which `solve --log` needs to replay the capture's decisions.
-    log_ << kCaptureLogRatePrefix << kDeviceOdrHz / o_.raw_divider << "\n";
     if (batch_ != nullptr) {
       say_ = std::fopen((o_.out_dir + "/calibrate.log").c_str(), "w");
       if (say_ == nullptr) {
@@ -135,6 +134,9 @@ int Calibration::run() {
       }
     }
   }
+  // The Raw frames' rate, which `solve --log` needs to replay the capture's decisions (and which
+  // the capture CRC covers with or without --out).
+  log_line(fmt::format("{}{}", kCaptureLogRatePrefix, kDeviceOdrHz / o_.raw_divider));
   show_state("looking for node " + std::to_string(o_.node));
   secret_ = read_secret(o_.secret_file);
   if (!secret_) return fail("read secret", o_.secret_file, kExitInput);
@@ -347,6 +349,7 @@ int Calibration::run() {
   }
   if (o_.rig == "sim")  // the second round's placements join it
     result_["rig"] = {{"error_deg", o_.rig_error_deg}, {"placements", placements_}};
+  seal_capture_log();  // the last face is in: capture.log is what the calibration was solved from
   const auto params = calib::to_params(sol.fit.X);
   std::array<float, 12> staged{};
   for (std::size_t i = 0; i < 12; ++i) {
@@ -458,14 +461,16 @@ int Calibration::run() {
     return fail(failure_.first, failure_.second, kExitFailed);
   result_["calibrated_at_s"] = made_s;
   result_["certificate_od"] = cert_od;
+  // 5e. The traceability record 0x2101:9..15.
+  if (const int rc = write_record(t1, sol.rms_residual_mg, rows); rc != 0) return rc;
 
   lap("certificate_ms");
   if (interrupted()) return fail("store", "interrupted (Ctrl-C)", kExitInterrupted);
   show_state("store");
   // The store fsyncs on the device: allow it more than a plain SDO transfer.
-  sdo_->set_timeout_ms(5000);
+  sdo_->set_timeout_ms(std::max(5000, o_.sdo_timeout_ms));
   const bool stored = sdo_->write(0x1010, 1, P::kStoreSignature, 4);
-  sdo_->set_timeout_ms(1000);
+  sdo_->set_timeout_ms(o_.sdo_timeout_ms);
   if (!stored) {
     if (sdo_->failure().error == P::Error::kTimeout) {
       std::uint32_t live = 0;
@@ -559,8 +564,12 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
                   "a batch's bus load limit, % of --bitrate with worst-case bit stuffing")
       ->check(CLI::Range(1.0, 100.0))
       ->capture_default_str();
-  sub->add_option("--station", o->station, "a batch's station (fixture) name, for its report");
-  sub->add_option("--operator", o->operator_name, "a batch's operator, for its report");
+  sub->add_option("--station", o->station,
+                  "the station (fixture, bench), kept in the device's record 0x2101:14 and the "
+                  "batch report (default: the host name; at most 32 ASCII characters)");
+  sub->add_option("--operator", o->operator_name,
+                  "who calibrates, kept in 0x2101:15 and the batch report (default: the login "
+                  "name; at most 32 ASCII characters)");
   sub->add_option("--secret-file", o->secret_file, "security secret (hex)")->required();
   sub->add_option("--rig", o->rig, "'sim': drive the simulated device's rig (0x5F00)")
       ->check(CLI::IsMember({"sim"}));
@@ -622,6 +631,15 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
       return;
     }
     o->verify = *verify;
+    if (o->station.empty()) o->station = default_station();
+    if (o->operator_name.empty()) o->operator_name = default_operator();
+    for (const auto& e : {record_text_error("--station", o->station),
+                          record_text_error("--operator", o->operator_name)})
+      if (!e.empty()) {
+        std::fprintf(stderr, "calibrate: %s\n", e.c_str());
+        exit_code = kExitUsage;
+        return;
+      }
     const bool numbering = *nodes_text == "auto";
     if (!nodes_text->empty()) {
       const auto nodes = numbering ? std::optional<std::vector<int>>(std::vector<int>{})

@@ -60,7 +60,7 @@ void write_var(std::string& out, const std::string& section, const OdEntry& e, i
     out += "DefaultValue=" + value_text(e, e.default_value) + "\n";
   out += std::string("PDOMapping=") + (e.pdo_mapped ? "1" : "0") + "\n";
   if ((e.access == Access::kRw || e.access == Access::kWo) && e.index != 0x1010 &&
-      e.index != 0x1011 && e.type != DataType::kOctetString) {
+      e.index != 0x1011 && e.type != DataType::kOctetString && e.type != DataType::kVisibleString) {
     out += "LowLimit=" + value_text(e, e.min) + "\n";
     out += "HighLimit=" + value_text(e, e.max) + "\n";
   }

@@ -170,13 +170,20 @@ Result<double> check_write(const OdEntry& entry, std::uint32_t data, std::uint8_
   return value;
 }
 
-Status check_write_bytes(const OdEntry& entry, std::size_t size, bool unlocked) {
+Status check_write_bytes(const OdEntry& entry, std::span<const std::uint8_t> data, bool unlocked) {
   if (entry.access == Access::kRo || entry.access == Access::kConst) return Error::kReadOnly;
-  if (entry.type != DataType::kOctetString) return Error::kLengthMismatch;
+  const bool text = entry.type == DataType::kVisibleString;
+  if (!text && entry.type != DataType::kOctetString) return Error::kLengthMismatch;
   if (entry.needs_unlock && !unlocked) return Error::kLocked;
-  if (static_cast<double>(size) > entry.max) return Error::kLengthTooHigh;
-  if (static_cast<double>(size) < entry.min) return Error::kLengthTooLow;
+  if (static_cast<double>(data.size()) > entry.max) return Error::kLengthTooHigh;
+  if (static_cast<double>(data.size()) < entry.min) return Error::kLengthTooLow;
+  if (text && !visible_text({reinterpret_cast<const char*>(data.data()), data.size()}))
+    return Error::kOutOfRange;
   return Ok{};
+}
+
+bool visible_text(std::string_view text) {
+  return std::all_of(text.begin(), text.end(), [](char c) { return c >= 0x20 && c <= 0x7E; });
 }
 
 std::uint32_t calib_crc32(const std::array<float, 12>& params) {

@@ -20,8 +20,10 @@ enum class DataType : std::uint8_t {
   kUnsigned16 = 0x06,
   kUnsigned32 = 0x07,
   kReal32 = 0x08,
-  kVisibleString = 0x09,  // constant text (0x1008..0x100A); its bytes are OdEntry::text
-  kOctetString = 0x0A,    // bytes (seed, key, Raw window); min..max is the length in bytes
+  // Text: a constant (0x1008..0x100A, its bytes OdEntry::text) or a stored string (0x2101:13..15,
+  // min..max its length in bytes), of the characters visible_text() accepts.
+  kVisibleString = 0x09,
+  kOctetString = 0x0A,  // bytes (seed, key, Raw window); min..max is the length in bytes
 };
 
 // Access as in CiA 306: const and ro are read-only; wo is write-only.
@@ -85,9 +87,13 @@ Status check_read(const OdEntry& entry);
 // the entry's type (REAL32 as float widened to double).
 Result<double> check_write(const OdEntry& entry, std::uint32_t data, std::uint8_t size,
                            bool unlocked);
-// Checks a download of `size` bytes to an OCTET_STRING `entry`: access, unlock, and a length
-// in the entry's min..max bytes.
-Status check_write_bytes(const OdEntry& entry, std::size_t size, bool unlocked);
+// Checks a download of `data` to an OCTET_STRING or a writable VISIBLE_STRING `entry`: access,
+// unlock, a length in the entry's min..max bytes (kLengthTooHigh, kLengthTooLow) and, for text,
+// visible_text() (kOutOfRange, abort 0x06090030).
+Status check_write_bytes(const OdEntry& entry, std::span<const std::uint8_t> data, bool unlocked);
+// `text` holds only ISO 646 visible characters, 0x20..0x7E. (CiA 301's VISIBLE_CHAR also allows
+// 0x00, which would hide what follows it from a C reader: refused here.)
+bool visible_text(std::string_view text);
 // Decodes the little-endian value `data` as `type`, without range checks.
 double decode_value(DataType type, std::uint32_t data);
 // Encodes `value` as `type` into a little-endian uint32 (integers rounded half away from zero and

@@ -1081,6 +1081,8 @@ TEST(DeviceServicesTable, EveryWritableEntryHasABindingAndEveryBindingAnEntry) {
       ASSERT_NE(b, nullptr) << where << " is writable but has no storage";
       if (e.type == P::DataType::kOctetString) {
         EXPECT_NE(b->write_bytes, nullptr) << where;  // the security key
+      } else if (e.type == P::DataType::kVisibleString) {
+        EXPECT_TRUE(b->text.has_value()) << where;  // the record's texts
       } else {
         EXPECT_TRUE(b->field.has_value() || b->write != nullptr) << where;
       }

@@ -22,7 +22,7 @@ TEST(OdBinding, EveryBindingNamesOneRealEntry) {
     EXPECT_TRUE(P::find_entry(b.index, b.sub).ok()) << std::hex << b.index << ":" << int(b.sub);
     EXPECT_TRUE(seen.insert({b.index, b.sub}).second)
         << "bound twice: " << std::hex << b.index << ":" << int(b.sub);
-    EXPECT_TRUE(b.field || b.read || b.write || b.read_bytes || b.write_bytes)
+    EXPECT_TRUE(b.field || b.read || b.write || b.read_bytes || b.write_bytes || b.text)
         << std::hex << b.index << ":" << int(b.sub);
   }
 }
@@ -34,6 +34,8 @@ TEST(OdBinding, EveryWritableEntryHasStorageOrAHook) {
     ASSERT_NE(b, nullptr) << e.name;
     if (e.type == P::DataType::kOctetString) {
       EXPECT_NE(b->write_bytes, nullptr) << e.name;
+    } else if (e.type == P::DataType::kVisibleString) {
+      EXPECT_TRUE(b->text) << e.name;
     } else {
       EXPECT_TRUE(b->field || b->write) << e.name;
     }
@@ -43,7 +45,10 @@ TEST(OdBinding, EveryWritableEntryHasStorageOrAHook) {
 TEST(OdBinding, StoredFieldsHaveStoreKeysAndOnlyThey) {
   for (const OdBinding& b : od_bindings()) {
     const P::OdEntry& e = **P::find_entry(b.index, b.sub);
-    if (b.field) {
+    if (b.text) {
+      EXPECT_TRUE(e.stored) << e.name;
+      EXPECT_FALSE(b.store_key.empty()) << e.name;
+    } else if (b.field) {
       EXPECT_TRUE(e.stored) << e.name << " has storage but the table says it is not stored";
       // A COB-ID entry (0x1014, 0x180x:1) names its valid bit as the field (what a store keeps
       // of a volatile change) and stores it under a key of its own: hooks read and write it.
@@ -136,19 +141,57 @@ TEST(OdBinding, MountTeachLevelsThePresentReading) {
   EXPECT_EQ(s.config.mounting.mapping, 47);
 }
 
+// The record's texts 0x2101:13..15: written whole after the unlock, read back byte for byte;
+// more than 32 bytes (0x06070012), a byte outside 0x20..0x7E (0x06090030) or no unlock
+// (0x08000022) are refused and the stored text stays.
+TEST(OdBinding, RecordTextsTakeVisibleCharactersUpTo32Bytes) {
+  NodeState s(1, true);
+  const OdCall call{s, 0, Channel::kCan};
+  const auto& station = **P::find_entry(0x2101, 14);
+  const auto bytes = [](std::string_view t) {
+    return std::vector<std::uint8_t>(t.begin(), t.end());
+  };
+  EXPECT_EQ(od_write_bytes(call, station, bytes("EOL-3")).error(), P::Error::kLocked);
+  unlock(s);
+  ASSERT_TRUE(od_write_bytes(call, station, bytes("EOL-3 fixture A, bay ~7")).ok());
+  EXPECT_EQ(s.config.certificate.station.view(), "EOL-3 fixture A, bay ~7");
+  EXPECT_EQ(*od_read_bytes(call, station), bytes("EOL-3 fixture A, bay ~7"));
+  const std::string longest(32, 'x');
+  ASSERT_TRUE(od_write_bytes(call, station, bytes(longest)).ok());
+  EXPECT_EQ(*od_read_bytes(call, station), bytes(longest));
+  EXPECT_EQ(od_write_bytes(call, station, bytes(longest + "y")).error(), P::Error::kLengthTooHigh);
+  for (const char bad : {'\x1F', '\x7F', '\0', '\xC3'}) {
+    std::string t = "ab";
+    t += bad;
+    EXPECT_EQ(od_write_bytes(call, station, bytes(t)).error(), P::Error::kOutOfRange)
+        << int(static_cast<unsigned char>(bad));
+  }
+  EXPECT_EQ(s.config.certificate.station.view(), longest);  // nothing refused was taken
+  ASSERT_TRUE(od_write_bytes(call, station, {}).ok());
+  EXPECT_EQ(od_read_bytes(call, station)->size(), 0u);
+  // The OD's length limit is the storage's size.
+  for (std::uint8_t sub : {13, 14, 15})
+    EXPECT_EQ((*P::find_entry(0x2101, sub))->max, static_cast<double>(kRecordTextBytes));
+}
+
 // A session that ends without a store puts back the certificate and the temperature
 // compensation with the calibration (they describe it); the mounting is not part of it.
 TEST(OdBinding, SessionEndRestoresCertificateAndCompensation) {
   DeviceConfig c;
   c.certificate.p95_mdeg = 7;
+  c.certificate.station.assign("old bench");
   c.thermal.offset_ulsb_per_c[1] = 123;
   CalibSession session;
   session.start(c, 99, 0);
   c.certificate.p95_mdeg = 30;
+  c.certificate.station.assign("new bench");
+  c.certificate.capture_crc = 0x1234;
   c.thermal.offset_ulsb_per_c[1] = -5;
   c.mounting.mapping = 3;
   EXPECT_TRUE(session.end(c));
   EXPECT_EQ(c.certificate.p95_mdeg, 7);
+  EXPECT_EQ(c.certificate.station.view(), "old bench");
+  EXPECT_EQ(c.certificate.capture_crc, 0u);
   EXPECT_EQ(c.thermal.offset_ulsb_per_c[1], 123);
   EXPECT_EQ(c.mounting.mapping, 3);
 }

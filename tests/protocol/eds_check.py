@@ -92,8 +92,13 @@ def check(eds_text, node, od):
         if eds.get(sec, "PDOMapping", fallback="0") not in ("0", "1"):
             fail("%s PDOMapping" % sec)
         if dt == VISIBLE_STRING:
-            if eds.has_option(sec, "LowLimit") or eds.get(sec, "AccessType") != "const":
-                fail("%s: a VISIBLE_STRING here is a constant without limits" % sec)
+            # A constant (0x1008..0x100A) or the record's texts (rw, empty until a calibration
+            # writes them); CiA 306 limits are for numbers: none on either.
+            access = eds.get(sec, "AccessType")
+            if eds.has_option(sec, "LowLimit") or access not in ("const", "rw"):
+                fail("%s: a VISIBLE_STRING here is a constant or rw text without limits" % sec)
+            if access == "rw" and eds.get(sec, "DefaultValue") != "":
+                fail("%s: a rw VISIBLE_STRING here starts empty" % sec)
             continue
         if dt == OCTET_STRING:
             # The seed, key and Raw window are made at run time: no default, no limits.

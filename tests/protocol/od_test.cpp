@@ -81,18 +81,29 @@ TEST(ProtoOdTable, CoversSpecSection4) {
     DataType type;
   };
   const Want wants[] = {
-      {0x1000, 0, DataType::kUnsigned32},  {0x1001, 0, DataType::kUnsigned8},
-      {0x1010, 1, DataType::kUnsigned32},  {0x1011, 1, DataType::kUnsigned32},
-      {0x1017, 0, DataType::kUnsigned16},  {0x1800, 5, DataType::kUnsigned16},
-      {0x6000, 0, DataType::kUnsigned16},  {0x6010, 0, DataType::kInteger16},
-      {0x6020, 0, DataType::kInteger16},   {0x6012, 0, DataType::kInteger16},
-      {0x6022, 0, DataType::kInteger16},   {0x2100, 13, DataType::kUnsigned32},
-      {0x2100, 14, DataType::kUnsigned32}, {0x2200, 1, DataType::kUnsigned8},
+      {0x1000, 0, DataType::kUnsigned32},
+      {0x1001, 0, DataType::kUnsigned8},
+      {0x1010, 1, DataType::kUnsigned32},
+      {0x1011, 1, DataType::kUnsigned32},
+      {0x1017, 0, DataType::kUnsigned16},
+      {0x1800, 5, DataType::kUnsigned16},
+      {0x6000, 0, DataType::kUnsigned16},
+      {0x6010, 0, DataType::kInteger16},
+      {0x6020, 0, DataType::kInteger16},
+      {0x6012, 0, DataType::kInteger16},
+      {0x6022, 0, DataType::kInteger16},
+      {0x2100, 13, DataType::kUnsigned32},
+      {0x2100, 14, DataType::kUnsigned32},
+      {0x2200, 1, DataType::kUnsigned8},
       // Seed and key: UNSIGNED32 in SPEC §4, 16 bytes since issue 11 (ISO 14229 seed practice).
-      {0x2300, 1, DataType::kOctetString}, {0x2300, 2, DataType::kOctetString},
-      {0x2300, 3, DataType::kUnsigned8},   {0x2001, 0, DataType::kUnsigned8},
-      {0x2002, 0, DataType::kUnsigned8},   {0x5F00, 1, DataType::kReal32},
-      {0x5F00, 2, DataType::kReal32},      {0x5F00, 3, DataType::kReal32},
+      {0x2300, 1, DataType::kOctetString},
+      {0x2300, 2, DataType::kOctetString},
+      {0x2300, 3, DataType::kUnsigned8},
+      {0x2001, 0, DataType::kUnsigned8},
+      {0x2002, 0, DataType::kUnsigned8},
+      {0x5F00, 1, DataType::kReal32},
+      {0x5F00, 2, DataType::kReal32},
+      {0x5F00, 3, DataType::kReal32},
   };
   for (const Want& w : wants) EXPECT_EQ(entry(w.index, w.sub).type, w.type) << std::hex << w.index;
   for (std::uint8_t sub = 1; sub <= 4; ++sub)
@@ -182,6 +193,36 @@ TEST(ProtoOdAccess, CheckWrite) {
             Error::kTooHigh);
   EXPECT_EQ(check_write(entry(0x2300, 3), 1, 1, false).error(), Error::kTooHigh);
   EXPECT_EQ(*check_write(entry(0x2300, 3), 0, 1, false), 0);
+}
+
+// ISO 646 visible characters are 0x20 (space) .. 0x7E (~); control characters, DEL, NUL and
+// every byte of a UTF-8 sequence are not.
+TEST(ProtoOdAccess, VisibleTextIsPrintableAscii) {
+  EXPECT_TRUE(visible_text(""));
+  EXPECT_TRUE(visible_text(" ~EOL-3/bay 7"));
+  for (const char c : {'\x00', '\x09', '\x1F', '\x7F', '\x80', '\xC3', '\xFF'})
+    EXPECT_FALSE(visible_text(std::string("a") + c)) << int(static_cast<unsigned char>(c));
+}
+
+// A writable VISIBLE_STRING (0x2101:14): the unlock, 0..32 bytes, visible characters; the
+// constant ones (0x1008) are read-only; an OCTET_STRING keeps its fixed length.
+TEST(ProtoOdAccess, CheckWriteBytes) {
+  const auto b = [](std::string_view t) { return std::vector<std::uint8_t>(t.begin(), t.end()); };
+  const OdEntry& station = entry(0x2101, 14);
+  EXPECT_EQ(station.type, DataType::kVisibleString);
+  EXPECT_TRUE(check_write_bytes(station, b("EOL-3"), true).ok());
+  EXPECT_TRUE(check_write_bytes(station, b(""), true).ok());
+  EXPECT_TRUE(check_write_bytes(station, b(std::string(32, 'x')), true).ok());
+  EXPECT_EQ(check_write_bytes(station, b(std::string(33, 'x')), true).error(),
+            Error::kLengthTooHigh);
+  EXPECT_EQ(check_write_bytes(station, b("EOL-3"), false).error(), Error::kLocked);
+  EXPECT_EQ(check_write_bytes(station, b("a\nb"), true).error(), Error::kOutOfRange);
+  EXPECT_EQ(check_write_bytes(entry(0x1008, 0), b("x"), true).error(), Error::kReadOnly);
+  const OdEntry& key = entry(0x2300, 2);  // the 16-byte key
+  EXPECT_TRUE(check_write_bytes(key, std::vector<std::uint8_t>(16, 0x80), false).ok());
+  EXPECT_EQ(check_write_bytes(key, std::vector<std::uint8_t>(15, 0), false).error(),
+            Error::kLengthTooLow);
+  EXPECT_EQ(check_write_bytes(entry(0x1017, 0), b("ab"), true).error(), Error::kLengthMismatch);
 }
 
 TEST(ProtoOdValues, EncodeDecodeRoundTrip) {

@@ -90,10 +90,11 @@ TEST(ConfigJson, ValuesAreStoredAsTheyAreRead) {
   EXPECT_EQ(j["modbus_baud"], c.modbus_baud);
   EXPECT_EQ(j["pitch_offset_cdeg"], c.pitch_offset_cdeg);
   // 8 fields without a plain OD field (calibration, user_calibration, node_id, bit timing, serial,
-  // EMCY enable, Modbus baud and parity), 4 TPDO enable flags, 34 OD-bound fields of v2 and 26
+  // EMCY enable, Modbus baud and parity), 4 TPDO enable flags, 34 OD-bound fields of v2, 26
   // of v3 (certificate 0x2101:1..8, temperature compensation 0x2102:1..7, mounting 0x2103:1,3..5,
-  // Modbus word order 0x2600:4, J1939 0x2700:1..6).
-  EXPECT_EQ(j.size(), 72u);
+  // Modbus word order 0x2600:4, J1939 0x2700:1..6) and 7 of v4 (the record 0x2101:9..15).
+  EXPECT_EQ(j.size(), 79u);
+  EXPECT_EQ(j["cert_station"], std::string(c.certificate.station.view()));
   EXPECT_EQ(j.get<DeviceConfig>(), c);
 }
 
@@ -189,8 +190,8 @@ TEST(ConfigJson, VersionTwoFilesReadWithoutTheV3Objects) {
     else
       ++it;
   }
-  // 0x2101:1..8, 0x2102:1..7, 0x2103:1,3..5, 0x2600:4, 0x2700:1..6
-  ASSERT_EQ(v2.size(), json(stored).size() - 8 - 7 - 4 - 1 - 6);
+  // 0x2101:1..15, 0x2102:1..7, 0x2103:1,3..5, 0x2600:4, 0x2700:1..6
+  ASSERT_EQ(v2.size(), json(stored).size() - 15 - 7 - 4 - 1 - 6);
   const DeviceConfig c = config_from_json(v2, 2);
   EXPECT_EQ(c.node_id, 12);
   EXPECT_EQ(c.certificate, CertificateConfig{});
@@ -205,10 +206,74 @@ TEST(ConfigJson, VersionTwoFilesReadWithoutTheV3Objects) {
   }
 }
 
+// A version 3 file (no record 0x2101:9..15) reads with the record empty (no temperature);
+// as version 4 the same document is incomplete, and a record key in a v3 file is unknown there.
+TEST(ConfigJson, VersionThreeFilesReadWithoutTheRecord) {
+  DeviceConfig stored = testing::hammer_config(77);
+  json v3 = json(stored);
+  for (const char* k :
+       {"cert_temperature_cdegc", "cert_residual_rms_ug", "cert_residual_max_ug",
+        "cert_capture_crc", "cert_gateway_version", "cert_station", "cert_operator"})
+    ASSERT_EQ(v3.erase(k), 1u) << k;
+  const DeviceConfig c = config_from_json(v3, 3);
+  EXPECT_EQ(c.certificate.p95_mdeg, stored.certificate.p95_mdeg);
+  EXPECT_EQ(c.certificate.temperature_cdegc, -32768);
+  EXPECT_EQ(c.certificate.capture_crc, 0u);
+  EXPECT_EQ(c.certificate.station.view(), "");
+  try {
+    (void)config_from_json(v3, 4);
+    ADD_FAILURE() << "a v3 document read as v4";
+  } catch (const ConfigJsonError& e) {
+    EXPECT_NE(std::string(e.what()).find("missing field cert_"), std::string::npos) << e.what();
+  }
+  v3["cert_station"] = "bench";
+  try {
+    (void)config_from_json(v3, 3);
+    ADD_FAILURE() << "a v4 key read in a v3 document";
+  } catch (const ConfigJsonError& e) {
+    EXPECT_EQ(std::string(e.what()), "unknown field cert_station in a v3 file");
+  }
+}
+
+// The record's texts: at most 32 visible characters, a string; the OD's rules in a file too.
+TEST(ConfigJson, RecordTextsAreCheckedLikeTheirOdEntries) {
+  const json base = DeviceConfig{};
+  json j = base;
+  j["cert_operator"] = std::string(32, 'o');
+  EXPECT_EQ(j.get<DeviceConfig>().certificate.operator_name.view(), std::string(32, 'o'));
+  const std::vector<std::pair<json, std::string>> bad{
+      {std::string(33, 'o'), "cert_operator is 33 bytes, more than 32"},
+      {"J\u00fcrgen", "cert_operator holds a character outside 0x20..0x7E"},
+      {"tab\there", "cert_operator holds a character outside 0x20..0x7E"},
+      {7, "cert_operator is not a string"}};
+  for (const auto& [value, says] : bad) {
+    j = base;
+    j["cert_operator"] = value;
+    try {
+      (void)j.get<DeviceConfig>();
+      ADD_FAILURE() << value.dump() << " accepted";
+    } catch (const ConfigJsonError& e) {
+      EXPECT_EQ(std::string(e.what()), says);
+      EXPECT_EQ(e.out_of_range(), !value.is_number()) << value.dump();
+    }
+  }
+}
+
 // The v3 fields go through the store's JSON and back, and their OD ranges apply.
 TEST(ConfigJson, V3FieldsRoundTripAndAreRangeChecked) {
   DeviceConfig c;
-  c.certificate = {12, 25, 31, 100, 40, 18, 0xDEADBEEF, 1765929600};
+  c.certificate.sigma_mdeg = 12;
+  c.certificate.p95_mdeg = 25;
+  c.certificate.p95_high_mdeg = 31;
+  c.certificate.fixture_tolerance_mdeg = 100;
+  c.certificate.placement_mdeg = 40;
+  c.certificate.verify_error_mdeg = 18;
+  c.certificate.calib_crc = 0xDEADBEEF;
+  c.certificate.time_s = 1765929600;
+  c.certificate.temperature_cdegc = -4000;
+  c.certificate.residual_max_ug = 65535;
+  c.certificate.capture_crc = 0xFFFFFFFF;
+  c.certificate.gateway_version.assign("inclino-gateway 0.2.0");
   c.thermal.reference_cdegc = -1234;
   c.thermal.offset_ulsb_per_c = {500000, -250000, 1};
   c.thermal.gain_ppb_per_c = {100000, -99999, 0};

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <string>
 
 #include "device/config.hpp"
 
@@ -46,6 +47,13 @@ inline DeviceConfig hammer_config(std::uint64_t g) {
       static_cast<std::int32_t>(static_cast<long long>(g * 7919 % 10000001) - 5000000);
   c.thermal.gain_ppb_per_c[0] =
       static_cast<std::int32_t>(static_cast<long long>(g * 104729 % 2000001) - 1000000);
+  // v4: the record.
+  c.certificate.temperature_cdegc =
+      static_cast<std::int16_t>(static_cast<long long>(g * 41 % 16501) - 4000);
+  c.certificate.residual_rms_ug = static_cast<std::uint16_t>(g * 43 % 65536);
+  c.certificate.capture_crc = static_cast<std::uint32_t>(g * 40503u + 1);
+  c.certificate.station.assign("station " + std::to_string(g % 100000));
+  c.certificate.operator_name.assign(std::string(g % 33, static_cast<char>('a' + g % 26)));
   c.mounting.mapping = static_cast<std::uint8_t>(g % 48);
   c.mounting.rotation_urad[1] =
       static_cast<std::int32_t>(static_cast<long long>(g * 37 % 6283187) - 3141593);

@@ -48,7 +48,7 @@ TEST_F(StoreFixture, FileIsReadableTextWithAnIndependentlyCheckedCrc) {
   const auto bytes = read_bytes(file);
   const auto nl = bytes.find('\n');
   const auto body = bytes.substr(nl + 1);
-  EXPECT_EQ(bytes.substr(0, nl), "inclino-store v3 gen=1 crc32=" + testing::crc_hex(body) +
+  EXPECT_EQ(bytes.substr(0, nl), "inclino-store v4 gen=1 crc32=" + testing::crc_hex(body) +
                                      " len=" + std::to_string(body.size()));
   const auto j = nlohmann::json::parse(body);
   EXPECT_EQ(j["generation"], 1);
@@ -159,10 +159,10 @@ TEST_F(StoreFixture, EmptyFileWithoutPrevIsAStoreFault) {
 TEST_F(StoreFixture, WrongMagicAndWrongVersionAreNamed) {
   store_ok(hammer_config(1), 1);
   const auto good = read_bytes(file);
-  write_bytes(file, "inclino-store v4" + good.substr(16));
+  write_bytes(file, "inclino-store v5" + good.substr(16));
   auto c = check_store_file(file);
   EXPECT_EQ(c.status, FileStatus::kBadVersion);
-  EXPECT_NE(c.error.find("\"v4\""), std::string::npos) << c.error;
+  EXPECT_NE(c.error.find("\"v5\""), std::string::npos) << c.error;
   write_bytes(file, "{\"generation\": 1}\n");
   c = check_store_file(file);
   EXPECT_EQ(c.status, FileStatus::kBadMagic);

@@ -3,8 +3,10 @@
 //
 //   0x2101:9   temperature      INTEGER16   0.01 degC   the capture's mean temperature (0x2020:4);
 //                                                       -32768 when the sensor has none
-//   0x2101:10  residual RMS     UNSIGNED16  0.001 mg    RMS of the fit's residuals (six faces x 3)
-//   0x2101:11  residual max     UNSIGNED16  0.001 mg    largest |residual| of one axis at one face
+//   0x2101:10  residual RMS     UNSIGNED16  0.001 mg    RMS over every sample of |calibrated -
+//                                                       expected| (noise included; solve.hpp)
+//   0x2101:11  residual max     UNSIGNED16  0.001 mg    largest |residual| of one axis in one
+//                                                       face's mean (what the fit leaves)
 //   0x2101:12  capture CRC      UNSIGNED32              CRC-32 (zlib) of capture.log's bytes
 //   0x2101:13  gateway version  VISIBLE_STRING          `inclino-gateway --version`
 //   0x2101:14  station          VISIBLE_STRING          --station (default: the host name)
@@ -45,7 +47,7 @@ CalibrationRecord make_record(std::optional<double> temperature_c, double residu
                               double residual_max_mg, std::uint32_t capture_crc,
                               std::string gateway_version, std::string station,
                               std::string operator_name);
-// The largest |after_mg| of every axis at every face.
+// The largest |after_mg| of every axis at every face (the face means' residuals).
 double largest_residual_mg(const std::vector<PositionResidual>& rows);
 // result.json's "record".
 nlohmann::json record_json(const CalibrationRecord& record);

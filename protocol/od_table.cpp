@@ -328,9 +328,12 @@ constexpr std::array kEntries = std::to_array<OdEntry>({
      "Record: the sensor temperature at the capture (0x2020:4 then; -32768: not measured)"},
     {0x2101, 10, "cert_residual_rms", DT::kUnsigned16, AC::kRw, "0.001 mg", 0, 65535, 0, true, true,
      false, false,
-     "Record: RMS of the fit's residuals over the six faces (65535: that or more; 0 = none)"},
+     "Record: RMS over every captured sample of |calibrated - expected| with the new parameters, "
+     "noise included (65535: that or more; 0 = none)"},
     {0x2101, 11, "cert_residual_max", DT::kUnsigned16, AC::kRw, "0.001 mg", 0, 65535, 0, true, true,
-     false, false, "Record: largest residual of one axis at one face (65535: that or more)"},
+     false, false,
+     "Record: largest |calibrated - expected| of one axis in one face's mean (65535: that or "
+     "more)"},
     {0x2101, 12, "cert_capture_crc", DT::kUnsigned32, AC::kRw, "", 0, kU32Max, 0, true, true, false,
      false,
      "Record: CRC-32 (zlib) of the capture log the calibration was solved from, as `calibrate "

@@ -35,6 +35,9 @@ inclino_vcan_unittest(vcan.gateway.calibrate_batch test_calibrate_batch 300)
 # The independent CANopen master (npm canopen, node-canopen) against inclino-device.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/canopen/CMakeLists.txt)
   add_subdirectory(canopen)
+  # test_calibrate reads the calibration record back with node-canopen (canopen/sdo_read.js).
+  set_tests_properties(vcan.gateway.calibrate PROPERTIES ENVIRONMENT
+    "${INCLINO_VCAN_ENV};NODE_PATH=${CMAKE_BINARY_DIR}/canopen-npm/node_modules;INCLINO_NODE=${INCLINO_NODE}")
 endif()
 inclino_vcan_unittest(vcan.device.j1939 test_j1939 300)
 # The Modbus slave at 8E1 over the VM's two emulated 16550 UARTs (scripts/with-vcan's

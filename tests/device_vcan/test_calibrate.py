@@ -19,6 +19,7 @@ import sys
 import tempfile
 import time
 import unittest
+import zlib
 
 sys.path.insert(0, os.path.dirname(__file__))
 import inclino_test_lib as lib  # noqa: E402
@@ -46,6 +47,28 @@ def calibrate(dev, *extra, out=None, secret_file=None):
     if out:
         args += ["--out", out]
     return subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+# The record 0x2101:9..15 as node-canopen reads it (canopen/sdo_read.js), by result.json's keys.
+RECORD_ENTRIES = [("temperature_cdegc", "0x2101:9:INTEGER16"),
+                  ("residual_rms_ug", "0x2101:10:UNSIGNED16"),
+                  ("residual_max_ug", "0x2101:11:UNSIGNED16"),
+                  ("capture_crc", "0x2101:12:UNSIGNED32"),
+                  ("gateway_version", "0x2101:13:VISIBLE_STRING"),
+                  ("station", "0x2101:14:VISIBLE_STRING"),
+                  ("operator", "0x2101:15:VISIBLE_STRING")]
+
+
+def read_record_with_node_canopen(node):
+    """The record of `node` read by the independent CANopen master, {result.json key: value}."""
+    script = os.path.join(os.path.dirname(__file__), "canopen", "sdo_read.js")
+    done = subprocess.run([os.environ.get("INCLINO_NODE", "node"), script, str(node),
+                           *[spec for _, spec in RECORD_ENTRIES]],
+                          capture_output=True, text=True, timeout=180)
+    if done.returncode != 0:
+        raise AssertionError(f"sdo_read.js: {done.stderr[-2000:]}")
+    values = json.loads(done.stdout.strip().splitlines()[-1])
+    return {key: values[spec.rsplit(":", 1)[0]] for key, spec in RECORD_ENTRIES}
 
 
 def calibrate_until_capturing(dev):
@@ -97,7 +120,10 @@ class CalibrateTest(unittest.TestCase):
 
     def test_three_devices_then_20_orientations_within_0_05_deg(self):
         devs = [self.start(node, 100 + node) for node in (1, 2, 3)]
-        procs = [calibrate(d, "--rig", "sim", out=os.path.join(OUT, f"node{d.node}")) for d in devs]
+        # A station name long enough for a segmented download, an operator of 4 bytes (expedited).
+        procs = [calibrate(d, "--rig", "sim", "--station", f"EOL-3 fixture A, seat {d.node}",
+                           "--operator", "qa-7", out=os.path.join(OUT, f"node{d.node}"))
+                 for d in devs]
         results = []
         for d, p in zip(devs, procs):
             out, err = p.communicate(timeout=240)
@@ -141,6 +167,33 @@ class CalibrateTest(unittest.TestCase):
             offline = json.loads(solved.stdout)["params"]
             for name, live in r["params"].items():
                 self.assertAlmostEqual(offline[name], live, delta=abs(live) * 1e-6 + 1e-12, msg=name)
+        self.check_records(devs, results)
+
+    def check_records(self, devs, results):
+        """The record in result.json is the run's own figures (capture.log's CRC-32 by zlib, the
+        capture's temperature, the fit's residuals, the options, --version); node 1's, read by
+        node-canopen after a restart (so from the store), is the same."""
+        version = subprocess.run([GATEWAY, "--version"], check=True, capture_output=True,
+                                 text=True).stdout.strip()
+        for r in results:
+            with open(os.path.join(OUT, f"node{r['node']}", "capture.log"), "rb") as f:
+                crc = zlib.crc32(f.read())
+            after = [abs(v) for row in r["residuals"] for v in row["residual_after_mg"]]
+            want = {"temperature_cdegc": round(r["capture"]["temperature_c"] * 100),
+                    "residual_rms_ug": round(r["quality"]["rms_residual_mg"] * 1000),
+                    "residual_max_ug": round(max(after) * 1000),
+                    "capture_crc": f"0x{crc:08X}",
+                    "gateway_version": version,
+                    "station": f"EOL-3 fixture A, seat {r['node']}",
+                    "operator": "qa-7"}
+            self.assertEqual(r["record"], want, f"node {r['node']}")
+        devs[0].stop()
+        devs[0].start(self.bus)
+        got = read_record_with_node_canopen(devs[0].node)
+        want = dict(results[0]["record"])
+        want["capture_crc"] = int(want["capture_crc"], 16)
+        self.assertEqual(got, want)
+        print(f"node 1's record over SDO after a restart: {got}")
 
     def test_a_pre_operational_node_is_started_then_calibrated(self):
         dev = self.start(4, 44)

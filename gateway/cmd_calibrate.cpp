@@ -87,6 +87,9 @@ void Calibration::write_report(const std::vector<PositionResidual>& rows) {
 }
 
 int Calibration::fail(const std::string& step, const std::string& why, int code) {
+  // After Ctrl-C whichever step stopped (a wait that gave up, a transfer cut short) stopped
+  // because of it: the exit status says interrupted.
+  if (interrupted()) code = kExitInterrupted;
   end_session();
   say("calibrate: FAILED at step '%s': %s\n", step.c_str(), why.c_str());
   say("calibrate: the device keeps its previous parameters\n");

@@ -2,10 +2,12 @@
 calibrated together with the sim rig. Each unit's parameters are read back over SDO with the
 python-can client of inclino_test_lib (not the gateway's) and compared with its result.json.
 One unit has another secret (refused at the unlock), one is killed after its first face (the
-unplugged unit): both are named, keep their old parameters, and the other two store."""
+unplugged unit): both are named, keep their old parameters, and the other two store. A Ctrl-C
+after two units' commit leaves each on its old parameters or its stored new ones."""
 
 import json
 import os
+import signal
 import subprocess
 import sys
 import tempfile
@@ -170,6 +172,48 @@ class CalibrateBatchTest(unittest.TestCase):
         self.assertEqual(self.crc(23), before[23])
         print(f"batch of 4 (2 stored, 1 refused, 1 unplugged): {wall:.1f} s wall; "
               f"unit durations {[units[n]['result'].get('duration_s') for n in (21, 22)]}")
+
+    def test_ctrl_c_after_the_commit_leaves_each_unit_old_or_new_never_half(self):
+        # Ctrl-C once a unit runs its committed calibration, not yet stored (the verification
+        # positions): the session's end puts the old one back. Each unit must then run, and
+        # after a restart boot from its store with, its old parameters or the new ones its
+        # result.json says were stored; and its session must be over (Tilt back, bit 4 clear).
+        secret = os.urandom(32)
+        devs = {n: self.start(n, 400 + n, secret) for n in (31, 32)}
+        before = {n: self.crc(n) for n in devs}
+        p = self.batch("31-32", devs[31].secret_file, os.path.join(OUT, "ctrl-c"))
+        err = []
+        interrupted = False
+        for line in p.stderr:
+            err.append(line)
+            if not interrupted and "verification positions" in line:
+                p.send_signal(signal.SIGINT)
+                interrupted = True
+        out_text = p.stdout.read()
+        p.wait(timeout=120)
+        p.stdout.close()
+        p.stderr.close()
+        text = "".join(err)
+        self.assertTrue(interrupted, text[-3000:])
+        self.assertEqual(p.returncode, 130, text[-3000:])
+        units = {u["node"]: u["result"] for u in json.loads(out_text)["units"]}
+        self.assertEqual(sorted(units), [31, 32])
+        interrupted_units = [n for n, r in units.items() if not r["ok"]]
+        self.assertTrue(interrupted_units, "Ctrl-C stopped no unit")
+        for n, dev in devs.items():
+            r = units[n]
+            want = r["crc32"] if r["ok"] else before[n]
+            if not r["ok"]:
+                self.assertIn("interrupted", r.get("error", ""), r)
+            self.assertEqual(self.crc(n), want, f"unit {n} runs a mix")
+            tilt = lib.wait_for(self.bus, lambda m, n=n: m.arbitration_id == 0x180 + n,
+                                timeout_s=10, what=f"unit {n}'s Tilt after the batch")
+            self.assertFalse(tilt.data[4] & 0x10, f"unit {n}: status bit 4, still in a session")
+            dev.stop()
+            dev.start(self.bus)
+            self.assertEqual(self.crc(n), want, f"unit {n} stored a mix")
+        print(f"Ctrl-C after a commit: interrupted {interrupted_units}, stored "
+              f"{[n for n, r in units.items() if r['ok']]}")
 
     def test_auto_numbers_two_unconfigured_units_by_lss_then_calibrates_them(self):
         # Two units straight from the factory: no node-ID (--node unconfigured), serials 2002

@@ -12,6 +12,12 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
+# Debug info in RelWithDebInfo builds. CI turns it off (.ci/run): -g nearly doubled the compile
+# time of the test files (tests/device/device_services_test.cpp: 36 s with, 19 s without, 2026-12-17).
+option(INCLINO_DEBUG_INFO "Debug info (-g) in RelWithDebInfo builds" ON)
+if(NOT INCLINO_DEBUG_INFO)
+  string(REPLACE "-g" "" CMAKE_CXX_FLAGS_RELWITHDEBINFO "${CMAKE_CXX_FLAGS_RELWITHDEBINFO}")
+endif()
 option(INCLINO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(INCLINO_BENCHMARKS "Build the benchmarks" ON)
 # Warnings as errors is for development builds (scripts/test and CI turn it on); a user's or a

@@ -50,7 +50,7 @@ bool is_error_step(std::string_view step) {
 
 // The steps it ends with exit status 1: the unit was judged, or the device refused.
 bool is_refusal_step(std::string_view step) {
-  static constexpr std::array<std::string_view, 10> kExact{"unlock",
+  static constexpr std::array<std::string_view, 11> kExact{"unlock",
                                                            "fitness",
                                                            "fitness at the second temperature",
                                                            "second temperature",
@@ -59,6 +59,7 @@ bool is_refusal_step(std::string_view step) {
                                                            "verify",
                                                            "write compensation",
                                                            "write certificate",
+                                                           "write record",
                                                            "store"};
   static constexpr std::array<std::string_view, 3> kPrefix{"capture", "close the Raw window",
                                                            "read the Raw window"};
@@ -317,6 +318,8 @@ UnitSummary summarize(const BatchUnit& unit) {
       if (const auto e = number_at(v, "error_deg"))
         s.max_verification_error_deg = std::max(s.max_verification_error_deg.value_or(*e), *e);
   s.crc32 = u32_at(r, "crc32");
+  if (r.is_object() && r.contains("record"))
+    s.capture_crc_hex = string_at(r["record"], "capture_crc");
   if (const auto d = number_at(r, "duration_s")) {
     s.duration_s = *d;
   } else if (r.is_object() && r.contains("timings") && r["timings"].is_object()) {
@@ -340,20 +343,23 @@ std::string batch_json(const BatchInfo& info, const std::vector<BatchUnit>& unit
   auto opt = [](const auto& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
   nlohmann::json list = nlohmann::json::array();
   for (const auto& [s, u] : rows) {
-    list.push_back({{"node", s.node},
-                    {"serial", opt(s.serial)},
-                    {"ok", s.outcome == UnitOutcome::kPassed},
-                    {"outcome", outcome_name(s.outcome)},
-                    {"failed_step", s.failed_step.empty() ? nlohmann::json(nullptr)
-                                                          : nlohmann::json(s.failed_step)},
-                    {"error", s.error.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.error)},
-                    {"certificate_p95_deg", opt(s.certificate_p95_deg)},
-                    {"certificate_p95_high_deg", opt(s.certificate_p95_high_deg)},
-                    {"max_verification_error_deg", opt(s.max_verification_error_deg)},
-                    {"crc32", opt(s.crc32)},
-                    {"crc32_hex", s.crc32 ? nlohmann::json(crc_hex(*s.crc32)) : nullptr},
-                    {"duration_s", s.duration_s},
-                    {"result", u->result}});
+    list.push_back(
+        {{"node", s.node},
+         {"serial", opt(s.serial)},
+         {"ok", s.outcome == UnitOutcome::kPassed},
+         {"outcome", outcome_name(s.outcome)},
+         {"failed_step",
+          s.failed_step.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.failed_step)},
+         {"error", s.error.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.error)},
+         {"certificate_p95_deg", opt(s.certificate_p95_deg)},
+         {"certificate_p95_high_deg", opt(s.certificate_p95_high_deg)},
+         {"max_verification_error_deg", opt(s.max_verification_error_deg)},
+         {"crc32", opt(s.crc32)},
+         {"crc32_hex", s.crc32 ? nlohmann::json(crc_hex(*s.crc32)) : nullptr},
+         {"capture_crc_hex",
+          s.capture_crc_hex.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.capture_crc_hex)},
+         {"duration_s", s.duration_s},
+         {"result", u->result}});
     if (u->exit_status) list.back()["exit_status"] = *u->exit_status;
     if (!u->dir.empty()) list.back()["dir"] = u->dir;
   }
@@ -419,6 +425,7 @@ std::string batch_junit_xml(const BatchInfo& info, const std::vector<BatchUnit>&
     if (s.serial) x += xml_property("serial", std::to_string(*s.serial), pin);
     x += xml_property("outcome", outcome_name(s.outcome), pin);
     if (s.crc32) x += xml_property("crc32", crc_hex(*s.crc32), pin);
+    if (!s.capture_crc_hex.empty()) x += xml_property("capture_crc", s.capture_crc_hex, pin);
     if (s.certificate_p95_deg)
       x += xml_property("certificate_p95_deg", fmt::format("{:.6f}", *s.certificate_p95_deg), pin);
     if (s.certificate_p95_high_deg)

@@ -64,6 +64,7 @@ struct UnitSummary {
   std::optional<double> certificate_p95_deg, certificate_p95_high_deg;
   std::optional<double> max_verification_error_deg;  // largest of result["verification"]
   std::optional<std::uint32_t> crc32;                // the stored calibration's (passed units)
+  std::string capture_crc_hex;  // the record's CRC-32 of capture.log ("0x..."), "" without one
   double duration_s = 0;  // "duration_s", else timings "total_ms", else the sum of the steps' ms
 };
 

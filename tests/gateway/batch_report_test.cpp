@@ -23,6 +23,7 @@ json stored_unit(int node, std::uint32_t serial, std::uint32_t crc) {
           {"verification",
            {{{"error_deg", 0.0041}, {"pass", true}}, {{"error_deg", 0.0093}, {"pass", true}}}},
           {"crc32", crc},
+          {"record", {{"capture_crc", "0x00C0FFEE"}, {"station", "EOL-3"}}},
           {"duration_s", 24.344}};
 }
 
@@ -92,6 +93,7 @@ TEST(BatchReport, SummaryReadsTheKeyFiguresAndFallsBackForTheDuration) {
   ASSERT_TRUE(s.serial && s.crc32 && s.certificate_p95_deg && s.max_verification_error_deg);
   EXPECT_EQ(*s.serial, 923700976u);
   EXPECT_EQ(*s.crc32, 4163233593u);
+  EXPECT_EQ(s.capture_crc_hex, "0x00C0FFEE");
   EXPECT_DOUBLE_EQ(*s.certificate_p95_deg, 0.0123);
   EXPECT_DOUBLE_EQ(*s.certificate_p95_high_deg, 0.0456);
   EXPECT_DOUBLE_EQ(*s.max_verification_error_deg, 0.0093);  // the larger of 0.0041, 0.0093
@@ -145,6 +147,8 @@ TEST(BatchReport, JsonCountsAndUnitsByNode) {
   EXPECT_EQ(j["units"][2]["ok"], true);
   EXPECT_EQ(j["units"][2]["crc32"], 4163233593u);
   EXPECT_EQ(j["units"][2]["crc32_hex"], "0xF825E739");
+  EXPECT_EQ(j["units"][2]["capture_crc_hex"], "0x00C0FFEE");
+  EXPECT_TRUE(j["units"][1]["capture_crc_hex"].is_null());         // refused: no record
   EXPECT_EQ(j["units"][2]["result"]["identity"]["serial"], 2000);  // the full result
   EXPECT_EQ(j["passed"], 1);
   EXPECT_EQ(j["failed"], 2);
@@ -181,6 +185,8 @@ TEST(BatchReport, JunitMapsRefusalsToFailuresAndNoVerdictToErrors) {
   EXPECT_LT(n7, n9);
   EXPECT_LT(n9, n20);
   EXPECT_NE(x.find("<property name=\"crc32\" value=\"0xF825E739\"/>", n20), std::string::npos);
+  EXPECT_NE(x.find("<property name=\"capture_crc\" value=\"0x00C0FFEE\"/>", n20),
+            std::string::npos);
   EXPECT_NE(x.find("<property name=\"certificate_p95_deg\" value=\"0.012300\"/>", n20),
             std::string::npos);
   EXPECT_EQ(x.find("<failure", n20), std::string::npos);

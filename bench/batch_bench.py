@@ -12,7 +12,8 @@ seed read after more than the default 1 s in the TCG guest)
 (the bus plan of gateway/bus_plan.hpp: Tilt and Accel paused, Raw every n-th sample's mean).
 The bus load comes from that capture through `inclino-gateway decode --stats` (worst-case
 stuffing, 250 kbit/s): the mean over the batch and the busiest second while every unit was in its
-session (see load_of). Frames lost are the
+session (see load_of), also without the sim rig's own SDO writes to 0x5F00 (a real fixture
+turns mechanically and sends nothing). Frames lost are the
 units' own counts (result.json: Raw frames lost or corrupt). Then every unit's sim rig is moved
 to the same random orientations (seed 7, within +-60 deg) over SDO and the mean of 100 of its
 Tilt frames (decoded by hand: int16 LE 0.01 deg, bytes 0-1 pitch, 2-3 roll) is compared with
@@ -47,11 +48,21 @@ gateway = os.path.join(os.environ["INCLINO_BIN_DIR"], "inclino-gateway")
 FILTER_WINDOW = 10  # samples of the moving average (0x2002 default)
 
 
+def sim_rig_sdo(line):
+    """A frame of the sim rig's own SDO traffic: an expedited request to, or its answer from,
+    0x5F00 (the simulated table; a real fixture turns mechanically and sends nothing). candump -L
+    data bytes 1-2 are the index, little-endian: "005F"."""
+    frame = line.split()[2]
+    cid, data = frame.split("#")
+    return 0x580 <= int(cid, 16) <= 0x67F and data[2:6].upper() == "005F"
+
+
 def load_of(log_path, nodes):
-    """(mean load %, busiest second's load %) at 250 kbit/s, worst-case stuffing, by decode: the
-    mean over the whole capture, the busiest whole second while every unit was in its session
-    (from the last unit's first Raw frame to the first unit's last; after its store a unit's Tilt
-    runs at its default 100 Hz again, which is the bus of normal operation, not the batch's)."""
+    """(mean load %, busiest second's load %, the same without the sim rig's SDO) at 250 kbit/s,
+    worst-case stuffing, by decode: the mean over the whole capture, the busiest whole second
+    while every unit was in its session (from the last unit's first Raw frame to the first unit's
+    last; after its store a unit's Tilt runs at its default 100 Hz again, which is the bus of
+    normal operation, not the batch's)."""
     def stats(path):
         p = subprocess.run([gateway, "decode", "--log", path, "--stats", "--json"],
                            capture_output=True, text=True, check=True)
@@ -67,20 +78,21 @@ def load_of(log_path, nodes):
             raw.setdefault(cid, []).append(t)
     begin = max(v[0] for v in raw.values())
     end = min(v[-1] for v in raw.values())
-    busiest = 0.0
+    busiest = [0.0, 0.0]
     sec = begin
     while sec + 1.0 <= end:
-        with tempfile.NamedTemporaryFile("w", suffix=".log", delete=False) as f:
-            # decode's span is the slice's first to last frame (just under 1 s: the load read
-            # is at most a frame period high).
-            chunk = [x for t, x in lines if sec <= t <= sec + 1.0]
-            f.writelines(chunk)
-            path = f.name
-        if len(chunk) > 1:
-            busiest = max(busiest, stats(path) or 0.0)
-        os.unlink(path)
+        chunk = [x for t, x in lines if sec <= t <= sec + 1.0]
+        for k, frames in enumerate((chunk, [x for x in chunk if not sim_rig_sdo(x)])):
+            with tempfile.NamedTemporaryFile("w", suffix=".log", delete=False) as f:
+                # decode's span is the slice's first to last frame (just under 1 s: the load
+                # read is at most a frame period high).
+                f.writelines(frames)
+                path = f.name
+            if len(frames) > 1:
+                busiest[k] = max(busiest[k], stats(path) or 0.0)
+            os.unlink(path)
         sec += 1.0
-    return stats(log_path), busiest
+    return stats(log_path), busiest[0], busiest[1]
 
 
 def tilt_error(bus_, devs, orientations):
@@ -137,12 +149,16 @@ def run_batch(n):
         batch = json.loads(p.stdout)
         lost = sum(u["result"]["capture"]["raw_lost"] + u["result"]["capture"]["raw_corrupt"]
                    for u in batch["units"])
-        mean_load, busiest = load_of(dump_path, [d.node for d in devs])
+        mean_load, busiest, busiest_no_rig = load_of(dump_path, [d.node for d in devs])
         errors = tilt_error(bus_, devs, lib.random_orientations(args.orientations, 60, seed=7))
         return {"units": n, "wall_s": wall, "plan": batch["options"]["bus_plan"], "lost": lost,
-                "mean_load": mean_load, "busiest_load": busiest, "errors": errors,
+                "mean_load": mean_load, "busiest_load": busiest,
+                "busiest_no_rig": busiest_no_rig, "errors": errors,
                 "durations": [u["result"]["duration_s"] for u in batch["units"]],
-                "p95_high": max(u["certificate_p95_high_deg"] or 0 for u in batch["units"])}
+                "p95_high": max(u["certificate_p95_high_deg"] or 0 for u in batch["units"]),
+                # each unit's error against its own certificate: part-to-part spread apart
+                "vs_own_cert": max(errors[u["node"]] / u["certificate_p95_high_deg"]
+                                   for u in batch["units"] if u["certificate_p95_high_deg"])}
     finally:
         for d in devs:
             d.stop()
@@ -153,14 +169,16 @@ results = [run_batch(n) for n in sizes]
 print(f"calibrate --nodes, --rig sim --seconds {args.seconds} --bitrate 250000, default "
       f"--verify; {os.uname().release} (under scripts/with-vcan: QEMU TCG)")
 print(f"{'units':>5} {'wall s':>7} {'vs 1':>6} {'divider':>7} {'plan %':>7} {'mean %':>7} "
-      f"{'busiest s %':>11} {'lost':>5} {'error max deg':>13} {'median':>7} {'cert p95+':>9}")
+      f"{'busiest s %':>11} {'w/o rig %':>9} {'lost':>5} {'error max deg':>13} {'median':>7} "
+      f"{'cert p95+':>9} {'err/own p95+':>12}")
 one = results[0]["wall_s"]
 for r in results:
     e = list(r["errors"].values())
     print(f"{r['units']:5d} {r['wall_s']:7.1f} {r['wall_s'] / one:6.2f} "
           f"{r['plan']['raw_divider']:7d} {r['plan']['load_percent']:7.1f} {r['mean_load']:7.1f} "
-          f"{r['busiest_load']:11.1f} {r['lost']:5d} {max(e):13.4f} {statistics.median(e):7.4f} "
-          f"{r['p95_high']:9.4f}")
+          f"{r['busiest_load']:11.1f} {r['busiest_no_rig']:9.1f} {r['lost']:5d} {max(e):13.4f} "
+          f"{statistics.median(e):7.4f} "
+          f"{r['p95_high']:9.4f} {r['vs_own_cert']:12.2f}")
 for r in results:
     e = list(r["errors"].values())
     ratio = r["wall_s"] / one
@@ -169,8 +187,10 @@ for r in results:
         (ratio <= 1.2) if r["units"] == 16 else None,
         f"Raw every {r['plan']['raw_divider']}. sample; busiest second in session "
         f"{r['busiest_load']:.1f} % "
-        f"of 250 kbit/s (plan {r['plan']['load_percent']:.1f} %); {r['lost']} Raw frames lost")
+        f"of 250 kbit/s ({r['busiest_no_rig']:.1f} % without the sim rig's SDO; plan "
+        f"{r['plan']['load_percent']:.1f} %); {r['lost']} Raw frames lost")
     row(f"batch of {r['units']}: calibrated error at {args.orientations} orientations, worst unit",
         max(e), "deg", "the units' largest certificate p95 (upper bound)", r["p95_high"],
         max(e) / r["p95_high"] if r["p95_high"] else None, "", None,
-        f"median unit {statistics.median(e):.4f} deg")
+        f"median unit {statistics.median(e):.4f} deg; largest error / the unit's own p95 upper "
+        f"bound {r['vs_own_cert']:.2f}")

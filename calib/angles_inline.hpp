@@ -7,14 +7,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "calib/always_inline.hpp"
 #include "calib/fast_atan2.hpp"
-
-// Inlined even where the compiler's size heuristic would make a call (the pipeline's loop).
-#if defined(__GNUC__)
-#define INCLINO_ALWAYS_INLINE [[gnu::always_inline]] inline
-#else
-#define INCLINO_ALWAYS_INLINE inline
-#endif
 
 namespace inclino::calib {
 
@@ -66,21 +60,40 @@ inline bool check_reading(const Eigen::Vector3d& a, const AngleLimits& limits, T
   return t.valid;
 }
 
-// compute_tilt_full.
+// norm2 of two lanes: lane i norm2(u_i, v_i) bit for bit (one root for both).
+inline lanes::V2 norm2x2(lanes::V2 u, lanes::V2 v) {
+  using namespace lanes;
+  const V2 s = u * u + v * v;
+  if (all((s > splat(1e-300)) & (s < splat(1e300)))) [[likely]]
+    return sqrt(s);
+  return make(norm2(lane0(u), lane0(v)), norm2(lane1(u), lane1(v)));
+}
+
+// wrap180(deg) + 0.0 of two lanes (+0 for -0), lane by lane.
+inline lanes::V2 wrap180x2(lanes::V2 deg) {
+  using namespace lanes;
+  if (!all((deg > splat(-180.0)) & (deg <= splat(180.0)))) [[unlikely]]
+    deg = make(wrap180(lane0(deg)), wrap180(lane1(deg)));
+  return deg + splat(0.0);
+}
+
+// compute_tilt_full. Pitch in lane 0, roll in lane 1: atan2((-Ax1, Ay1), (n_p k_p, n_r k_r)) with
+// n_p = norm2(Ay1, Az1), n_r = norm2(Ax1, Az1) and the branch factor k on the branch's lane (1,
+// and no product, while upright: n * 1 is n).
 INCLINO_ALWAYS_INLINE Tilt tilt_full(const Eigen::Vector3d& a, FullBranch branch,
                                      const AngleLimits& limits) {
+  using namespace lanes;
   Tilt t;
   if (!check_reading(a, limits, t)) return t;
-  if (branch == FullBranch::pitch) {
-    t.pitch_deg = fast_atan2(-a.x(), norm2(a.y(), a.z()) * branch_factor(a.y(), a.z())) * kDeg;
-    t.roll_deg = fast_atan2(a.y(), norm2(a.x(), a.z())) * kDeg;
-  } else {
-    t.pitch_deg = fast_atan2(-a.x(), norm2(a.y(), a.z())) * kDeg;
-    t.roll_deg = fast_atan2(a.y(), norm2(a.x(), a.z()) * branch_factor(a.x(), a.z())) * kDeg;
-  }
+  const V2 az = splat(a.z());
+  V2 n = norm2x2(make(a.y(), a.x()), az);
+  if (a.z() < 0.0) [[unlikely]]
+    n = n * (branch == FullBranch::pitch ? make(branch_factor(a.y(), a.z()), 1.0)
+                                         : make(1.0, branch_factor(a.x(), a.z())));
   // atan2 gives -180 for (-0, negative) and -0.0 for some inputs: report 180 and +0.
-  t.pitch_deg = wrap180(t.pitch_deg) + 0.0;
-  t.roll_deg = wrap180(t.roll_deg) + 0.0;
+  const V2 deg = wrap180x2(fast_atan2x2(make(-a.x(), a.y()), n) * splat(kDeg));
+  t.pitch_deg = lane0(deg);
+  t.roll_deg = lane1(deg);
   return t;
 }
 

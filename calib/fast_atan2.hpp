@@ -36,34 +36,79 @@
 
 #include <cmath>
 #include <numbers>
+#include <type_traits>
+
+#include "calib/always_inline.hpp"
+#include "calib/lanes2.hpp"
 
 namespace inclino::calib {
 
+namespace detail {
+inline constexpr double kTanPi8 = 0.41421356237309503;  // sqrt(2) - 1
+inline constexpr double kPi = std::numbers::pi, kPi2 = kPi / 2, kPi4 = kPi / 4;
+inline constexpr double k3Pi4 = 2.356194490192345;  // the double nearest 3 pi / 4
+// q(s) of the derivation, Estrin's scheme.
+template <class T>
+inline T atan_q(T s) {
+  const T s2 = s * s, s4 = s2 * s2, s8 = s4 * s4;
+  const auto c = [](double v) {
+    if constexpr (std::is_same_v<T, double>)
+      return v;
+    else
+      return lanes::splat(v);
+  };
+  return (c(-0.3333333333333325) + c(0.19999999999898055) * s) +
+         s2 * (c(-0.1428571426603675) + c(0.11111109632646955) * s) +
+         s4 * ((c(-0.09090852431505488) + c(0.07691052888381247) * s) +
+               s2 * (c(-0.06649589720185561) + c(0.05736185185327642) * s)) +
+         s8 * (c(-0.04482850449708469) + c(0.022743902656055522) * s);
+}
+}  // namespace detail
+
 // atan2(y, x) within 1e-15 rad (the derivation above); std::atan2 outside the fast domain.
 inline double fast_atan2(double y, double x) {
+  using namespace detail;
   const double ax = std::fabs(x), ay = std::fabs(y);
   // Also false for NaN: every special case goes to libm.
   if (!(ax > 0.0 && ay > 0.0 && ax <= 0x1p1000 && ay <= 0x1p1000)) return std::atan2(y, x);
-  constexpr double kTanPi8 = 0.41421356237309503;  // sqrt(2) - 1
-  constexpr double kPi = std::numbers::pi, kPi2 = kPi / 2, kPi4 = kPi / 4;
-  constexpr double k3Pi4 = 2.356194490192345;  // the double nearest 3 pi / 4
   const bool swap = ay > ax;
   const double lo = swap ? ax : ay, hi = swap ? ay : ax;
   const bool reduce = lo > kTanPi8 * hi;
   const double r = reduce ? (lo - hi) / (lo + hi) : lo / hi;
-  const double s = r * r, s2 = s * s, s4 = s2 * s2, s8 = s4 * s4;
-  constexpr double c0 = -0.3333333333333325, c1 = 0.19999999999898055, c2 = -0.1428571426603675,
-                   c3 = 0.11111109632646955, c4 = -0.09090852431505488, c5 = 0.07691052888381247,
-                   c6 = -0.06649589720185561, c7 = 0.05736185185327642, c8 = -0.04482850449708469,
-                   c9 = 0.022743902656055522;
-  const double q = (c0 + c1 * s) + s2 * (c2 + c3 * s) + s4 * ((c4 + c5 * s) + s2 * (c6 + c7 * s)) +
-                   s8 * (c8 + c9 * s);
-  const double p = r + (r * s) * q;
+  const double s = r * r;
+  const double p = r + (r * s) * atan_q(s);
   // C and sigma by (reduce, swap, x < 0): C + sigma p.
   static constexpr double kC[8] = {0.0, kPi4, kPi2, kPi4, kPi, k3Pi4, kPi2, k3Pi4};
   static constexpr double kSigma[8] = {1.0, 1.0, -1.0, -1.0, -1.0, -1.0, 1.0, 1.0};
   const int k = (x < 0.0 ? 4 : 0) | (swap ? 2 : 0) | (reduce ? 1 : 0);
   return std::copysign(kC[k] + kSigma[k] * p, y);
+}
+
+// fast_atan2 of two lanes at once, lane i fast_atan2(y_i, x_i) bit for bit: the same operations
+// lane by lane, with C computed instead of looked up, C = (reduce ? pi/4 : 0), then pi/2 - C when
+// |y| > |x|, then pi - C when x < 0. Each step is a double operation whose result is kC's entry:
+// pi/2 - pi/4 = pi/4 and pi - pi/2 = pi/2 exactly (powers of two apart), pi - pi/4 rounds to
+// k3Pi4, pi - 0 and pi/2 - 0 are pi and pi/2. sigma = -1 when exactly one of |y| > |x| and x < 0
+// holds (kSigma), applied as a sign flip (exact, as the product by -1). The domain test on
+// lo = min and hi = max is the scalar one (lo > 0 and hi <= 2^1000; a NaN lands in lo or hi and
+// fails it); a lane outside it sends both lanes to the scalar function.
+INCLINO_ALWAYS_INLINE lanes::V2 fast_atan2x2(lanes::V2 y, lanes::V2 x) {
+  using namespace lanes;
+  using namespace detail;
+  const V2 ax = abs(x), ay = abs(y);
+  const M2 swap = ay > ax;
+  const V2 lo = select(swap, ax, ay), hi = select(swap, ay, ax);
+  if (!all((lo > splat(0.0)) & (hi <= splat(0x1p1000)))) [[unlikely]]
+    return make(fast_atan2(lane0(y), lane0(x)), fast_atan2(lane1(y), lane1(x)));
+  const M2 reduce = lo > splat(kTanPi8) * hi;
+  const V2 r = select(reduce, lo - hi, lo) / select(reduce, lo + hi, hi);
+  const V2 s = r * r;
+  const V2 p = r + (r * s) * atan_q(s);
+  const M2 negative_x = x < splat(0.0);
+  V2 c = select_or_zero(reduce, splat(kPi4));
+  c = select(swap, splat(kPi2) - c, c);
+  c = select(negative_x, splat(kPi) - c, c);
+  return copysign(c + negate_where(swap ^ negative_x, p), y);
 }
 
 }  // namespace inclino::calib

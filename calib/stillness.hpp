@@ -4,6 +4,9 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
+
+#include "calib/always_inline.hpp"
 
 namespace inclino::calib {
 
@@ -24,6 +27,7 @@ class StillnessDetector {
 
   // Feeds one reading in g (raw normalized with the nominal sensitivity is fine) taken dt_s
   // after the previous one. Non-finite readings and dt_s <= 0 count as motion.
+  // Inline: the device's pipeline calls it per sample (issue 14).
   void update(const Eigen::Vector3d& accel_g, double dt_s);
   // True once quiet for min_still_s, until the dispersion exceeds motion_mg.
   bool still() const { return still_; }
@@ -47,5 +51,57 @@ class StillnessDetector {
   double quiet_s_ = 0.0;
   double alpha_dt_s_ = 0.0, alpha_ = 0.0;  // alpha for the last dt (the ODR's: exp once)
 };
+
+inline double StillnessDetector::dispersion_mg() const {
+  return 1000.0 * std::sqrt(var_g2_);
+}
+
+inline void StillnessDetector::restart_quiet() {
+  quiet_s_ = 0.0;
+  anchor_ = mean_;
+}
+
+// The equations are at the top of calib/stillness.cpp.
+INCLINO_ALWAYS_INLINE void StillnessDetector::update(const Eigen::Vector3d& a, double dt_s) {
+  if (!a.allFinite() || !(dt_s > 0.0) || !std::isfinite(dt_s)) [[unlikely]] {
+    still_ = false;
+    restart_quiet();
+    return;
+  }
+  if (!primed_) [[unlikely]] {
+    primed_ = true;
+    mean_ = a;
+    var_g2_ = 0.0;
+    restart_quiet();
+    return;
+  }
+  if (cfg_.jump_mg > 0.0 && 1000.0 * (a - mean_).norm() > cfg_.jump_mg) {
+    mean_ = a;
+    var_g2_ = 1e-6 * cfg_.motion_mg * cfg_.motion_mg;
+    still_ = false;
+    restart_quiet();
+    return;
+  }
+  if (dt_s != alpha_dt_s_) [[unlikely]] {
+    alpha_dt_s_ = dt_s;
+    alpha_ = 1.0 - std::exp(-dt_s / cfg_.time_constant_s);
+  }
+  const double alpha = alpha_;
+  var_g2_ += alpha * ((a - mean_).squaredNorm() - var_g2_);
+  mean_ += alpha * (a - mean_);
+  const double disp = dispersion_mg();
+  const double drift = 1000.0 * (mean_ - anchor_).norm();
+  if (disp > cfg_.motion_mg) {
+    still_ = false;
+    restart_quiet();
+  } else if (disp < cfg_.still_mg && drift < cfg_.still_mg) {
+    quiet_s_ += dt_s;
+    if (quiet_s_ >= cfg_.min_still_s) still_ = true;
+  } else if (!still_ || drift >= cfg_.motion_mg) {
+    // In the hysteresis band: a still state holds, a pending quiet period starts over.
+    still_ = false;
+    restart_quiet();
+  }
+}
 
 }  // namespace inclino::calib

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "calib/lanes2.hpp"
 #include "calib/mounting.hpp"
 
 namespace inclino::device {
@@ -66,6 +67,15 @@ void Pipeline::fold_mount() {
       if (mount_(i, j) != 0.0) p = j;
     XM_.col(i) = mount_(i, p) * X_.col(p);
   }
+  set_lanes();
+}
+
+void Pipeline::set_lanes() {
+  for (std::size_t k = 0; k < 4; ++k) {
+    const auto r = static_cast<Eigen::Index>(k);
+    xm_xy_[k] = {XM_(r, 0), XM_(r, 1)};
+    if (k < 3) rt_xy_[k] = {rotation_(r, 0), rotation_(r, 1)};
+  }
 }
 
 Pipeline::Pipeline() : X_(calib::factory_default()) {
@@ -86,6 +96,7 @@ void Pipeline::configure(const DeviceConfig& config) {
   config_mapping_ = config.mounting.mapping;
   set_source_mount(source_mapping_);
   rotation_ = config_rotation(config);
+  set_lanes();
   const calib::AngleMode mode = config.angle_mode <= 2
                                     ? static_cast<calib::AngleMode>(config.angle_mode)
                                     : calib::AngleMode::full;
@@ -103,6 +114,7 @@ void Pipeline::configure(const DeviceConfig& config) {
   const std::size_t window = std::clamp<std::size_t>(config.filter_window, 1, 1000);
   if (window != window_.size()) {
     window_.assign(window, Eigen::Vector3d::Zero());
+    window_size_ = window;
     window_pos_ = window_fill_ = 0;
     window_sum_.setZero();
   }
@@ -115,35 +127,66 @@ void Pipeline::configure(const DeviceConfig& config) {
 }
 
 Outputs Pipeline::process(const RawSample& sample, std::int64_t now_us) {
+  // x and y on the two lanes of calib::lanes (each lane the scalar operation, bit for bit), z
+  // alone, every sum in the order of the scalar (and Eigen's) expression.
+  using calib::lanes::V2, calib::lanes::load, calib::lanes::splat, calib::lanes::lane0,
+      calib::lanes::lane1, calib::lanes::make;
   Outputs out;
-  double r[3] = {static_cast<double>(sample.ax), static_cast<double>(sample.ay),
-                 static_cast<double>(sample.az)};
+  V2 r_xy = make(static_cast<double>(sample.ax), static_cast<double>(sample.ay));
+  double r_z = static_cast<double>(sample.az);
   if (sample.temperature_c && thermal_active_) {
     // calib::compensate (the same operations) without its per-sample active() test.
     const double dT = *sample.temperature_c - thermal_.reference_temperature_c;
-    for (int i = 0; i < 3; ++i)
-      r[i] = (r[i] - thermal_.offset_lsb_per_c(i) * dT) / (1.0 + thermal_.gain_per_c(i) * dT);
+    const V2 dT2 = splat(dT);
+    r_xy = (r_xy - load(thermal_.offset_lsb_per_c.data()) * dT2) /
+           (splat(1.0) + load(thermal_.gain_per_c.data()) * dT2);
+    r_z = (r_z - thermal_.offset_lsb_per_c(2) * dT) / (1.0 + thermal_.gain_per_c(2) * dT);
   }
   // M ([r 1] X) as [r 1] XM (fold_mount), in calib::apply's order of operations.
-  Eigen::Vector3d a_housing;
-  for (int i = 0; i < 3; ++i)
-    a_housing(i) = XM_(0, i) * r[0] + XM_(1, i) * r[1] + XM_(2, i) * r[2] + XM_(3, i);
-  if (!a_housing.allFinite()) [[unlikely]]
-    a_housing = mount_ * calib::apply(X_, Eigen::Vector3d(r[0], r[1], r[2]));
-  const Eigen::Vector3d a = rotation_ * a_housing;
+  const double r0 = lane0(r_xy), r1 = lane1(r_xy);
+  V2 h_xy = ((load(xm_xy_[0].data()) * splat(r0) + load(xm_xy_[1].data()) * splat(r1)) +
+             load(xm_xy_[2].data()) * splat(r_z)) +
+            load(xm_xy_[3].data());
+  double h_z = ((XM_(0, 2) * r0 + XM_(1, 2) * r1) + XM_(2, 2) * r_z) + XM_(3, 2);
+  const V2 d_xy = h_xy - h_xy;
+  if (!calib::lanes::all(d_xy == splat(0.0)) || !(h_z - h_z == 0.0)) [[unlikely]] {
+    const Eigen::Vector3d h = mount_ * calib::apply(X_, Eigen::Vector3d(r0, r1, r_z));
+    h_xy = make(h(0), h(1));
+    h_z = h(2);
+  }
+  // a = R h in the order of Eigen's product (bit for bit): x, y as (R(i,0) h0 + R(i,1) h1) +
+  // R(i,2) h2 on two lanes, z as R(2,0) h0 + (R(2,1) h1 + R(2,2) h2).
+  const double h0 = lane0(h_xy), h1 = lane1(h_xy);
+  const V2 a_xy = (load(&rotation_(0, 0)) * splat(h0) + load(&rotation_(0, 1)) * splat(h1)) +
+                  load(&rotation_(0, 2)) * splat(h_z);
+  const double a_z = rotation_(2, 0) * h0 + (rotation_(2, 1) * h1 + rotation_(2, 2) * h_z);
 
   // Moving average: subtract the sample leaving the window, add the new one.
-  window_sum_ += a - window_[window_pos_];
-  window_[window_pos_] = a;
-  if (++window_pos_ == window_.size()) window_pos_ = 0;
-  window_fill_ = std::min(window_fill_ + 1, window_.size());
+  double* slot = window_[window_pos_].data();
+  const V2 sum_xy = load(window_sum_.data()) + (a_xy - load(slot));
+  calib::lanes::store(window_sum_.data(), sum_xy);
+  window_sum_(2) += a_z - slot[2];
+  calib::lanes::store(slot, a_xy);
+  slot[2] = a_z;
+  if (++window_pos_ == window_size_) window_pos_ = 0;
+  window_fill_ = std::min(window_fill_ + 1, window_size_);
   if (window_pos_ == 0) {
     // Re-sum once per cycle so rounding never accumulates.
     window_sum_.setZero();
     for (std::size_t i = 0; i < window_fill_; ++i) window_sum_ += window_[i];
   }
-  out.accel_g = window_sum_ / static_cast<double>(window_fill_);
-  out.accel_housing_g = rotation_.transpose() * out.accel_g;
+  const double fill = static_cast<double>(window_fill_);
+  const V2 g_xy = load(window_sum_.data()) / splat(fill);
+  const double g_z = window_sum_(2) / fill;
+  calib::lanes::store(out.accel_g.data(), g_xy);
+  out.accel_g(2) = g_z;
+  // R^T g, as Eigen's product.
+  const double g0 = lane0(g_xy), g1 = lane1(g_xy);
+  calib::lanes::store(out.accel_housing_g.data(),
+                      (load(rt_xy_[0].data()) * splat(g0) + load(rt_xy_[1].data()) * splat(g1)) +
+                          load(rt_xy_[2].data()) * splat(g_z));
+  out.accel_housing_g(2) = (rotation_(0, 2) * g0 + rotation_(1, 2) * g1) + rotation_(2, 2) * g_z;
+  const Eigen::Vector3d a(lane0(a_xy), lane1(a_xy), a_z);
 
   const double dt_s = have_last_ ? (now_us - last_us_) * 1e-6 : 0.01;
   last_us_ = now_us;

@@ -65,7 +65,13 @@ class Pipeline {
   // The mounting folded into X: [r 1] XM = M ([r 1] X) (fold_mount() has the proof).
   void fold_mount();
 
+  // The per-sample products on two lanes (calib/lanes2.hpp) for x and y, z alone: rows k of XM
+  // and of R as (x, y) pairs; R's columns are pairs already (column-major).
+  void set_lanes();
+
   calib::Matrix43 X_, XM_;
+  std::array<std::array<double, 2>, 4> xm_xy_{};  // (XM(k, 0), XM(k, 1))
+  std::array<std::array<double, 2>, 3> rt_xy_{};  // (R(k, 0), R(k, 1)): R^T's columns
   calib::ThermalModel thermal_;
   Eigen::Matrix3d mount_ = Eigen::Matrix3d::Identity();     // M
   Eigen::Matrix3d rotation_ = Eigen::Matrix3d::Identity();  // R
@@ -75,7 +81,7 @@ class Pipeline {
   double pitch_sign_ = 1, roll_sign_ = 1;
   double pitch_offset_deg_ = 0, roll_offset_deg_ = 0;  // offset + differential, when scaling
   std::vector<Eigen::Vector3d> window_;
-  std::size_t window_pos_ = 0, window_fill_ = 0;
+  std::size_t window_pos_ = 0, window_fill_ = 0, window_size_ = 1;
   Eigen::Vector3d window_sum_ = Eigen::Vector3d::Zero();
   calib::StillnessDetector stillness_;
   TiltAlarm alarm_;

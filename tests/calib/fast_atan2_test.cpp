@@ -15,6 +15,8 @@
 namespace {
 
 using inclino::calib::fast_atan2;
+using inclino::calib::fast_atan2x2;
+namespace lanes = inclino::calib::lanes;
 
 constexpr double kBoundRad = 1e-15;     // against the exact angle (header derivation)
 constexpr double kVsLibmRad = 1.5e-15;  // against std::atan2 (1 ulp of its own)
@@ -127,6 +129,78 @@ TEST(FastAtan2, SpecialInputsGiveLibmsResultsBitForBit) {
   EXPECT_EQ(fast_atan2(-1.0, -0.0), -std::numbers::pi / 2);
   EXPECT_TRUE(std::isnan(fast_atan2(nan, 1.0)));
   EXPECT_TRUE(std::isnan(fast_atan2(1.0, nan)));
+}
+
+// fast_atan2x2, two lanes at once (the pipeline's pitch and roll): each lane against atan2l with
+// the same bound, the two lanes fed different angles (a lane must not read the other's state:
+// reduction, swap and sign differ between the lanes on most pairs).
+TEST(FastAtan2x2, EachLaneWithinTheBoundOnADenseSweep) {
+  double worst = 0.0;
+  constexpr int kSteps = 1 << 20;
+  for (int k = 0; k < kSteps; ++k) {
+    const double t0 = -std::numbers::pi + 2 * std::numbers::pi * (k + 0.5) / kSteps;
+    const double t1 =
+        -std::numbers::pi +
+        2 * std::numbers::pi * ((static_cast<std::int64_t>(k) * 7919) % kSteps + 0.25) / kSteps;
+    const double m0 = k % 3 == 0 ? 1e-300 : 1.0 + 0.1 * (k % 5), m1 = k % 5 == 0 ? 1e300 : 0.7;
+    const double x0 = m0 * std::cos(t0), y0 = m0 * std::sin(t0);
+    const double x1 = m1 * std::cos(t1), y1 = m1 * std::sin(t1);
+    const lanes::V2 got = fast_atan2x2(lanes::make(y0, y1), lanes::make(x0, x1));
+    const long double ref0 = std::atan2(static_cast<long double>(y0), static_cast<long double>(x0));
+    const long double ref1 = std::atan2(static_cast<long double>(y1), static_cast<long double>(x1));
+    worst = std::max({worst, static_cast<double>(std::fabs(lanes::lane0(got) - ref0)),
+                      static_cast<double>(std::fabs(lanes::lane1(got) - ref1))});
+  }
+  EXPECT_LE(worst, kBoundRad);
+  RecordProperty("worst_exact_rad", std::to_string(worst));
+}
+
+TEST(FastAtan2x2, AroundTheReductionPointsInEitherLane) {
+  double worst = 0.0;
+  for (const double ratio : {0.41421356237309503, 1.0}) {
+    double lo = ratio;
+    for (int i = 0; i < 300; ++i) lo = std::nextafter(lo, 0.0);
+    for (int i = 0; i < 600; ++i, lo = std::nextafter(lo, 2.0))
+      for (double sx : {1.0, -1.0})
+        for (double sy : {1.0, -1.0}) {
+          // lane 0 (sy lo, sx), lane 1 (sx, sy lo): one below 45 deg, the other above.
+          const lanes::V2 got = fast_atan2x2(lanes::make(sy * lo, sx), lanes::make(sx, sy * lo));
+          const long double ref0 = std::atan2(static_cast<long double>(sy * lo), sx);
+          const long double ref1 = std::atan2(static_cast<long double>(sx), sy * lo);
+          worst = std::max({worst, static_cast<double>(std::fabs(lanes::lane0(got) - ref0)),
+                            static_cast<double>(std::fabs(lanes::lane1(got) - ref1))});
+        }
+  }
+  EXPECT_LE(worst, kBoundRad);
+  // By hand: 45 deg is pi/4, 135 deg 3 pi/4 (the double nearest), -90 deg from a tiny x.
+  const lanes::V2 v = fast_atan2x2(lanes::make(1.0, 2.0), lanes::make(1.0, -2.0));
+  EXPECT_EQ(lanes::lane0(v), std::numbers::pi / 4);
+  EXPECT_EQ(lanes::lane1(v), 2.356194490192345);
+}
+
+TEST(FastAtan2x2, SpecialInputsInOneLaneGiveLibmsResultsAndLeaveTheOtherLane) {
+  const double inf = std::numeric_limits<double>::infinity();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double specials[] = {0.0, -0.0, inf, -inf, nan, 1e305, -1e305, 3e-320, 1.0, -1.0};
+  for (double y : specials)
+    for (double x : specials)
+      for (int lane = 0; lane < 2; ++lane) {
+        // The other lane an ordinary angle (0.6, -0.8): 143.13 deg.
+        const lanes::V2 got = lane == 0 ? fast_atan2x2(lanes::make(y, 0.6), lanes::make(x, -0.8))
+                                        : fast_atan2x2(lanes::make(0.6, y), lanes::make(-0.8, x));
+        const double special = lane == 0 ? lanes::lane0(got) : lanes::lane1(got);
+        const double other = lane == 0 ? lanes::lane1(got) : lanes::lane0(got);
+        const double want = std::atan2(y, x);
+        if (std::isnan(want)) {
+          EXPECT_TRUE(std::isnan(special)) << y << ", " << x;
+        } else if (std::fabs(x) > 0x1p1000 || std::fabs(y) > 0x1p1000 || x == 0.0 || y == 0.0) {
+          EXPECT_EQ(bits(special), bits(want)) << y << ", " << x;
+        } else {
+          EXPECT_LE(exact_err(y, x), kBoundRad) << y << ", " << x;
+          EXPECT_LE(std::fabs(special - want), kVsLibmRad) << y << ", " << x;
+        }
+        EXPECT_LE(std::fabs(other - std::atan2(0.6, -0.8)), kVsLibmRad) << y << ", " << x;
+      }
 }
 
 }  // namespace

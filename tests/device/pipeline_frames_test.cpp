@@ -91,7 +91,8 @@ namespace {
 
 // The mounting folded into X (Pipeline::fold_mount) against R (M ([r 1] X)) computed as the
 // product chain of the pipeline's header, bit for bit, for all 48 mappings, thermal compensation
-// on, window 1 (the output is the sample itself).
+// on, window 1 (the output is the sample itself); the pipeline's own two-lane products
+// (calib/lanes2.hpp) against Eigen's, bit for bit.
 TEST(PipelineFrames, FoldedMountingIsBitForBitTheProductChain) {
   std::mt19937 rng(48);
   std::uniform_int_distribution<int> lsb(-2048, 2047);
@@ -117,8 +118,12 @@ TEST(PipelineFrames, FoldedMountingIsBitForBitTheProductChain) {
       const Eigen::Vector3d want =
           R * (M * calib::apply(X, calib::compensate(thermal, raw, *s.temperature_c)));
       const device::Outputs out = pipeline.process(s, 10'000LL * (i + 1));
-      for (int k = 0; k < 3; ++k)
+      // And the housing reading (before R) as Eigen's R^T times it.
+      const Eigen::Vector3d housing = R.transpose() * out.accel_g;
+      for (int k = 0; k < 3; ++k) {
         ASSERT_EQ(out.accel_g(k) + 0.0, want(k) + 0.0) << "mapping " << code << " axis " << k;
+        ASSERT_EQ(out.accel_housing_g(k), housing(k)) << "mapping " << code << " axis " << k;
+      }
     }
   }
 }

@@ -1,0 +1,179 @@
+// Two doubles operated on lane by lane, for the per-sample path (issue 14): pitch and roll, or
+// the x and y of an acceleration, go through the same operations side by side. SSE2 on x86-64
+// (one instruction for both lanes), two scalars elsewhere. Every lane's result is the scalar IEEE
+// operation's, bit for bit: add, sub, mul, div and sqrt are correctly rounded either way, and
+// nothing is contracted into an FMA (separate mul and add instructions, no -mfma).
+//   V2: the two values; M2: a per-lane condition (all ones or all zeros per lane with SSE2).
+//   Comparisons are ordered: false in a lane holding NaN, as the scalar operators.
+#pragma once
+
+#include <cmath>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
+namespace inclino::calib::lanes {
+
+#if defined(__SSE2__)
+
+struct V2 {
+  __m128d v;
+};
+struct M2 {
+  __m128d v;
+};
+
+// (lane 0, lane 1).
+inline V2 make(double l0, double l1) {
+  return {_mm_set_pd(l1, l0)};
+}
+inline V2 splat(double a) {
+  return {_mm_set1_pd(a)};
+}
+// p[0], p[1] (any alignment).
+inline V2 load(const double* p) {
+  return {_mm_loadu_pd(p)};
+}
+inline void store(double* p, V2 a) {
+  _mm_storeu_pd(p, a.v);
+}
+inline double lane0(V2 a) {
+  return _mm_cvtsd_f64(a.v);
+}
+inline double lane1(V2 a) {
+  return _mm_cvtsd_f64(_mm_unpackhi_pd(a.v, a.v));
+}
+
+inline V2 operator+(V2 a, V2 b) {
+  return {_mm_add_pd(a.v, b.v)};
+}
+inline V2 operator-(V2 a, V2 b) {
+  return {_mm_sub_pd(a.v, b.v)};
+}
+inline V2 operator*(V2 a, V2 b) {
+  return {_mm_mul_pd(a.v, b.v)};
+}
+inline V2 operator/(V2 a, V2 b) {
+  return {_mm_div_pd(a.v, b.v)};
+}
+inline V2 sqrt(V2 a) {
+  return {_mm_sqrt_pd(a.v)};
+}
+inline V2 abs(V2 a) {
+  return {_mm_andnot_pd(_mm_set1_pd(-0.0), a.v)};
+}
+
+inline M2 operator<(V2 a, V2 b) {
+  return {_mm_cmplt_pd(a.v, b.v)};
+}
+inline M2 operator<=(V2 a, V2 b) {
+  return {_mm_cmple_pd(a.v, b.v)};
+}
+inline M2 operator>(V2 a, V2 b) {
+  return {_mm_cmpgt_pd(a.v, b.v)};
+}
+inline M2 operator>=(V2 a, V2 b) {
+  return {_mm_cmpge_pd(a.v, b.v)};
+}
+inline M2 operator==(V2 a, V2 b) {
+  return {_mm_cmpeq_pd(a.v, b.v)};
+}
+inline M2 operator&(M2 a, M2 b) {
+  return {_mm_and_pd(a.v, b.v)};
+}
+inline M2 operator^(M2 a, M2 b) {
+  return {_mm_xor_pd(a.v, b.v)};
+}
+// True when the condition holds in both lanes.
+inline bool all(M2 m) {
+  return _mm_movemask_pd(m.v) == 3;
+}
+
+// Lane by lane: m ? a : b.
+inline V2 select(M2 m, V2 a, V2 b) {
+  return {_mm_or_pd(_mm_and_pd(m.v, a.v), _mm_andnot_pd(m.v, b.v))};
+}
+// Lane by lane: m ? a : +0.
+inline V2 select_or_zero(M2 m, V2 a) {
+  return {_mm_and_pd(m.v, a.v)};
+}
+// Lane by lane: m ? -a : a (the sign bit flipped, exact).
+inline V2 negate_where(M2 m, V2 a) {
+  return {_mm_xor_pd(a.v, _mm_and_pd(m.v, __m128d{-0.0, -0.0}))};
+}
+// Lane by lane std::copysign(mag, sgn).
+inline V2 copysign(V2 mag, V2 sgn) {
+  const __m128d sign = {-0.0, -0.0};
+  return {_mm_or_pd(_mm_andnot_pd(sign, mag.v), _mm_and_pd(sign, sgn.v))};
+}
+
+#else  // two scalars
+
+struct V2 {
+  double v[2];
+};
+struct M2 {
+  bool v[2];
+};
+
+inline V2 make(double l0, double l1) {
+  return {{l0, l1}};
+}
+inline V2 splat(double a) {
+  return {{a, a}};
+}
+inline V2 load(const double* p) {
+  return {{p[0], p[1]}};
+}
+inline void store(double* p, V2 a) {
+  p[0] = a.v[0], p[1] = a.v[1];
+}
+inline double lane0(V2 a) {
+  return a.v[0];
+}
+inline double lane1(V2 a) {
+  return a.v[1];
+}
+
+#define INCLINO_LANES_OP(R, op, T)                 \
+  inline R operator op(T a, T b) {                 \
+    return {{a.v[0] op b.v[0], a.v[1] op b.v[1]}}; \
+  }
+INCLINO_LANES_OP(V2, +, V2)
+INCLINO_LANES_OP(V2, -, V2)
+INCLINO_LANES_OP(V2, *, V2)
+INCLINO_LANES_OP(V2, /, V2)
+INCLINO_LANES_OP(M2, <, V2)
+INCLINO_LANES_OP(M2, <=, V2)
+INCLINO_LANES_OP(M2, >, V2)
+INCLINO_LANES_OP(M2, >=, V2)
+INCLINO_LANES_OP(M2, ==, V2)
+INCLINO_LANES_OP(M2, &, M2)
+INCLINO_LANES_OP(M2, ^, M2)
+#undef INCLINO_LANES_OP
+inline V2 sqrt(V2 a) {
+  return {{std::sqrt(a.v[0]), std::sqrt(a.v[1])}};
+}
+inline V2 abs(V2 a) {
+  return {{std::fabs(a.v[0]), std::fabs(a.v[1])}};
+}
+inline bool all(M2 m) {
+  return m.v[0] && m.v[1];
+}
+inline V2 select(M2 m, V2 a, V2 b) {
+  return {{m.v[0] ? a.v[0] : b.v[0], m.v[1] ? a.v[1] : b.v[1]}};
+}
+inline V2 select_or_zero(M2 m, V2 a) {
+  return select(m, a, splat(0.0));
+}
+inline V2 negate_where(M2 m, V2 a) {
+  return {{m.v[0] ? -a.v[0] : a.v[0], m.v[1] ? -a.v[1] : a.v[1]}};
+}
+inline V2 copysign(V2 mag, V2 sgn) {
+  return {{std::copysign(mag.v[0], sgn.v[0]), std::copysign(mag.v[1], sgn.v[1])}};
+}
+
+#endif
+
+}  // namespace inclino::calib::lanes

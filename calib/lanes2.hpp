@@ -94,6 +94,10 @@ inline bool all(M2 m) {
 inline V2 select(M2 m, V2 a, V2 b) {
   return {_mm_or_pd(_mm_and_pd(m.v, a.v), _mm_andnot_pd(m.v, b.v))};
 }
+// Lane by lane std::trunc for |a| < 2^31 (through int32, as static_cast<std::int32_t>).
+inline V2 trunc_small(V2 a) {
+  return {_mm_cvtepi32_pd(_mm_cvttpd_epi32(a.v))};
+}
 // Lane by lane: m ? a : +0.
 inline V2 select_or_zero(M2 m, V2 a) {
   return {_mm_and_pd(m.v, a.v)};

@@ -1,6 +1,9 @@
 #include "protocol/frames.hpp"
 
+#include <array>
 #include <cmath>
+
+#include "calib/lanes2.hpp"
 
 #include "protocol/e2e.hpp"
 #include "protocol/scaling.hpp"
@@ -74,6 +77,25 @@ std::int16_t angle_centideg(double deg) {
   return static_cast<std::int16_t>(scaled < 0 ? -t : t);
 }
 
+// angle_centideg of two angles at once: each lane the fast path's operations (calib/lanes2.hpp,
+// the truncation through int32 as the cast), angle_centideg itself for both when either lane is
+// off the fast path.
+std::array<std::int16_t, 2> angle_centideg2(double deg0, double deg1) {
+  using calib::lanes::V2, calib::lanes::splat;
+  const V2 q = calib::lanes::make(deg0, deg1) * splat(100.0);
+  const V2 m = calib::lanes::abs(q) + splat(0.5);
+  if (calib::lanes::all(m < splat(17999.0))) [[likely]] {
+    const V2 t = calib::lanes::trunc_small(m);
+    const V2 frac = m - t;  // exact
+    if (calib::lanes::all((frac > splat(1e-9)) & (frac < splat(1.0 - 1e-9)))) [[likely]] {
+      const V2 v = calib::lanes::negate_where(q < splat(0.0), t);
+      return {static_cast<std::int16_t>(calib::lanes::lane0(v)),
+              static_cast<std::int16_t>(calib::lanes::lane1(v))};
+    }
+  }
+  return {angle_centideg(deg0), angle_centideg(deg1)};
+}
+
 bool angle_in_range(std::int16_t raw) {
   return raw >= -18000 && raw <= 18000;
 }
@@ -82,8 +104,9 @@ bool angle_in_range(std::int16_t raw) {
 
 CanFrame encode_tilt(int node, const Tilt& tilt) {
   CanFrame f = make(kTiltBase, node, 8);
-  put_i16(f, 0, angle_centideg(tilt.pitch_deg));
-  put_i16(f, 2, angle_centideg(tilt.roll_deg));
+  const auto [pitch, roll] = angle_centideg2(tilt.pitch_deg, tilt.roll_deg);
+  put_i16(f, 0, pitch);
+  put_i16(f, 2, roll);
   f.data[4] = tilt.status;
   e2e_protect(f, tilt.counter);
   return f;

@@ -88,6 +88,21 @@ TEST(ProtoAngleEncode, SameAsTheScalingRuleAroundEveryBoundaryAndOnADenseSweep) 
     ASSERT_EQ(tilt_roll_of(d), want) << d;
     ASSERT_EQ(alarm_pitch_of(d), want) << d;
   }
+  // Pitch and roll together (encode_tilt rounds both at once): every input beside another one,
+  // so that one angle on the exact path and the other not, and both on either, all occur.
+  const std::size_t n = inputs.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    Tilt t;
+    t.pitch_deg = inputs[i];
+    t.roll_deg = inputs[(i * 7919 + 13) % n];
+    const CanFrame f = encode_tilt(5, t);
+    ASSERT_EQ(static_cast<std::int16_t>(f.data[0] | (f.data[1] << 8)),
+              angle_to_centideg(t.pitch_deg))
+        << t.pitch_deg << ", " << t.roll_deg;
+    ASSERT_EQ(static_cast<std::int16_t>(f.data[2] | (f.data[3] << 8)),
+              angle_to_centideg(t.roll_deg))
+        << t.pitch_deg << ", " << t.roll_deg;
+  }
 }
 
 }  // namespace

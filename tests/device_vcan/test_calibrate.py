@@ -42,8 +42,11 @@ def dbc_for(node):
 
 
 def calibrate(dev, *extra, out=None, secret_file=None):
+    # --sdo-timeout-ms 5000: three emulated devices unlocked at once in the TCG guest (beside
+    # another test) answered the seed read after more than the default 1 s in one CI run.
     args = [GATEWAY, "calibrate", "--can", "vcan0", "--node", str(dev.node), "--secret-file",
-            secret_file or dev.secret_file, "--seconds", SECONDS, "--json", *extra]
+            secret_file or dev.secret_file, "--seconds", SECONDS, "--sdo-timeout-ms", "5000",
+            "--json", *extra]
     if out:
         args += ["--out", out]
     return subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

@@ -24,11 +24,16 @@ std::uint16_t micro_g(double mg) {
 }
 
 std::string cut(std::string text) {
-  if (text.size() > kRecordTextMaxBytes) text.resize(kRecordTextMaxBytes);
+  if (text.size() > record_text_max_bytes()) text.resize(record_text_max_bytes());
   return text;
 }
 
 }  // namespace
+
+std::size_t record_text_max_bytes() {
+  static const auto bytes = static_cast<std::size_t>((*protocol::find_entry(0x2101, 14))->max);
+  return bytes;
+}
 
 CalibrationRecord make_record(std::optional<double> temperature_c, double residual_rms_mg,
                               double residual_max_mg, std::uint32_t capture_crc,
@@ -67,9 +72,9 @@ nlohmann::json record_json(const CalibrationRecord& r) {
 }
 
 std::string record_text_error(std::string_view option, std::string_view text) {
-  if (text.size() > kRecordTextMaxBytes)
+  if (text.size() > record_text_max_bytes())
     return fmt::format("{}: {} bytes, at most {} (the device's 0x2101 record)", option, text.size(),
-                       kRecordTextMaxBytes);
+                       record_text_max_bytes());
   if (!protocol::visible_text(text))
     return fmt::format("{}: only ASCII letters, digits, spaces and punctuation (0x20..0x7E)",
                        option);

@@ -29,8 +29,8 @@
 
 namespace inclino::gateway {
 
-// Bytes of a record text (0x2101:13..15, the OD entries' max length).
-inline constexpr std::size_t kRecordTextMaxBytes = 32;
+// Bytes a record text may hold: the max length of its OD entry (0x2101:13..15, one length).
+std::size_t record_text_max_bytes();
 // 0x2101:9 when the sensor reports no temperature.
 inline constexpr std::int16_t kNoTemperature = -32768;
 
@@ -54,7 +54,7 @@ nlohmann::json record_json(const CalibrationRecord& record);
 
 // Why `text` cannot be a record text ("--station: 40 bytes, at most 32"), or "" when it can.
 std::string record_text_error(std::string_view option, std::string_view text);
-// --station's default: the host name, cut to kRecordTextMaxBytes ("" when unknown).
+// --station's default: the host name, cut to record_text_max_bytes() ("" when unknown).
 std::string default_station();
 // --operator's default: the login name of the process's user, cut likewise ("" when unknown).
 std::string default_operator();

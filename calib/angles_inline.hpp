@@ -8,6 +8,7 @@
 #include <numbers>
 
 #include "calib/always_inline.hpp"
+#include "calib/exact_threshold.hpp"
 #include "calib/fast_atan2.hpp"
 
 namespace inclino::calib {
@@ -60,11 +61,28 @@ inline bool check_reading(const Eigen::Vector3d& a, const AngleLimits& limits, T
   return t.valid;
 }
 
+// check_reading for a caller that reads only the angles, valid and inverted (the device's
+// pipeline): free fall decided as a.squaredNorm() < free_fall_g2, which is a.norm() <
+// limits.free_fall_g exactly when free_fall_g2 = free_fall_g2_of(limits) (norm = sqrt of the
+// squared norm, monotone: calib/exact_threshold.hpp); no square root. magnitude_g stays 0,
+// magnitude_off false but for non-finite input.
+inline bool check_reading_angles(const Eigen::Vector3d& a, double free_fall_g2, Tilt& t) {
+  if (!a.allFinite()) [[unlikely]] {
+    t.valid = false;
+    t.magnitude_off = true;
+    return false;
+  }
+  t.free_fall = a.squaredNorm() < free_fall_g2;
+  t.inverted = a.z() < 0.0;
+  if (t.free_fall) t.valid = false;
+  return t.valid;
+}
+
 // norm2 of two lanes: lane i norm2(u_i, v_i) bit for bit (one root for both).
 inline lanes::V2 norm2x2(lanes::V2 u, lanes::V2 v) {
   using namespace lanes;
   const V2 s = u * u + v * v;
-  if (all((s > splat(1e-300)) & (s < splat(1e300)))) [[likely]]
+  if (all((s > constant<1e-300>()) & (s < constant<1e300>()))) [[likely]]
     return sqrt(s);
   return make(norm2(lane0(u), lane0(v)), norm2(lane1(u), lane1(v)));
 }
@@ -72,7 +90,7 @@ inline lanes::V2 norm2x2(lanes::V2 u, lanes::V2 v) {
 // wrap180(deg) + 0.0 of two lanes (+0 for -0), lane by lane.
 inline lanes::V2 wrap180x2(lanes::V2 deg) {
   using namespace lanes;
-  if (!all((deg > splat(-180.0)) & (deg <= splat(180.0)))) [[unlikely]]
+  if (!all((deg > constant<-180.0>()) & (deg <= constant<180.0>()))) [[unlikely]]
     deg = make(wrap180(lane0(deg)), wrap180(lane1(deg)));
   return deg + splat(0.0);
 }
@@ -80,32 +98,75 @@ inline lanes::V2 wrap180x2(lanes::V2 deg) {
 // compute_tilt_full. Pitch in lane 0, roll in lane 1: atan2((-Ax1, Ay1), (n_p k_p, n_r k_r)) with
 // n_p = norm2(Ay1, Az1), n_r = norm2(Ax1, Az1) and the branch factor k on the branch's lane (1,
 // and no product, while upright: n * 1 is n).
+// kAnglesOnly: check_reading_angles with free_fall_g2 instead of check_reading with limits.
+template <bool kAnglesOnly = false>
 INCLINO_ALWAYS_INLINE Tilt tilt_full(const Eigen::Vector3d& a, FullBranch branch,
-                                     const AngleLimits& limits) {
+                                     const AngleLimits& limits, double free_fall_g2 = 0.0) {
   using namespace lanes;
   Tilt t;
-  if (!check_reading(a, limits, t)) return t;
+  if constexpr (kAnglesOnly) {
+    if (!check_reading_angles(a, free_fall_g2, t)) return t;
+  } else {
+    if (!check_reading(a, limits, t)) return t;
+  }
   const V2 az = splat(a.z());
   V2 n = norm2x2(make(a.y(), a.x()), az);
   if (a.z() < 0.0) [[unlikely]]
     n = n * (branch == FullBranch::pitch ? make(branch_factor(a.y(), a.z()), 1.0)
                                          : make(1.0, branch_factor(a.x(), a.z())));
   // atan2 gives -180 for (-0, negative) and -0.0 for some inputs: report 180 and +0.
-  const V2 deg = wrap180x2(fast_atan2x2(make(-a.x(), a.y()), n) * splat(kDeg));
+  const V2 deg = wrap180x2(fast_atan2x2(make(-a.x(), a.y()), n) * constant<kDeg>());
   t.pitch_deg = lane0(deg);
   t.roll_deg = lane1(deg);
   return t;
 }
 
+// FullModeTracker's rule: the branch chosen while upright (or on the first finite reading).
+INCLINO_ALWAYS_INLINE void choose_branch(const Eigen::Vector3d& a, bool& primed,
+                                         FullBranch& branch) {
+  if (a.allFinite() && (a.z() >= 0.0 || !primed)) {
+    branch = std::fabs(a.x()) >= std::fabs(a.y()) ? FullBranch::pitch : FullBranch::roll;
+    primed = true;
+  }
+}
+
 }  // namespace detail
+
+// The threshold of check_reading_angles: the least squared norm whose norm is not below
+// limits.free_fall_g (a bisection, for configuration time).
+inline double free_fall_g2_of(const AngleLimits& limits) {
+  const double g = limits.free_fall_g;
+  return least_true([g](double s) { return !(std::sqrt(s) < g); });
+}
 
 INCLINO_ALWAYS_INLINE Tilt FullModeTracker::update(const Eigen::Vector3d& a,
                                                    const AngleLimits& limits) {
-  if (a.allFinite() && (a.z() >= 0.0 || !primed_)) {
-    branch_ = std::fabs(a.x()) >= std::fabs(a.y()) ? FullBranch::pitch : FullBranch::roll;
-    primed_ = true;
-  }
+  detail::choose_branch(a, primed_, branch_);
   return detail::tilt_full(a, branch_, limits);
 }
+
+// FullModeTracker for a caller that reads only pitch, roll, valid and inverted (the device's
+// pipeline, per sample): those bit for bit as FullModeTracker::update with the AngleLimits the
+// threshold came from; magnitude_g and magnitude_off as check_reading_angles (no root for |a|).
+class FullModeAngles {
+ public:
+  explicit FullModeAngles(const AngleLimits& limits = {})
+      : free_fall_g2_(free_fall_g2_of(limits)) {}
+  INCLINO_ALWAYS_INLINE Tilt update(const Eigen::Vector3d& a) {
+    detail::choose_branch(a, primed_, branch_);
+    return detail::tilt_full<true>(a, branch_, AngleLimits{}, free_fall_g2_);
+  }
+  FullBranch branch() const { return branch_; }
+  // Forgets the branch (as FullModeTracker::reset), keeps the limits.
+  void reset() {
+    branch_ = FullBranch::pitch;
+    primed_ = false;
+  }
+
+ private:
+  double free_fall_g2_;
+  FullBranch branch_ = FullBranch::pitch;
+  bool primed_ = false;
+};
 
 }  // namespace inclino::calib

@@ -47,21 +47,23 @@ namespace detail {
 inline constexpr double kTanPi8 = 0.41421356237309503;  // sqrt(2) - 1
 inline constexpr double kPi = std::numbers::pi, kPi2 = kPi / 2, kPi4 = kPi / 4;
 inline constexpr double k3Pi4 = 2.356194490192345;  // the double nearest 3 pi / 4
+template <double V, class T>
+inline T c() {
+  if constexpr (std::is_same_v<T, double>)
+    return V;
+  else
+    return lanes::constant<V>();
+}
 // q(s) of the derivation, Estrin's scheme.
 template <class T>
 inline T atan_q(T s) {
   const T s2 = s * s, s4 = s2 * s2, s8 = s4 * s4;
-  const auto c = [](double v) {
-    if constexpr (std::is_same_v<T, double>)
-      return v;
-    else
-      return lanes::splat(v);
-  };
-  return (c(-0.3333333333333325) + c(0.19999999999898055) * s) +
-         s2 * (c(-0.1428571426603675) + c(0.11111109632646955) * s) +
-         s4 * ((c(-0.09090852431505488) + c(0.07691052888381247) * s) +
-               s2 * (c(-0.06649589720185561) + c(0.05736185185327642) * s)) +
-         s8 * (c(-0.04482850449708469) + c(0.022743902656055522) * s);
+  // c<v>(): v as a double or as both lanes (lanes::constant, a memory operand).
+  return (c<-0.3333333333333325, T>() + c<0.19999999999898055, T>() * s) +
+         s2 * (c<-0.1428571426603675, T>() + c<0.11111109632646955, T>() * s) +
+         s4 * ((c<-0.09090852431505488, T>() + c<0.07691052888381247, T>() * s) +
+               s2 * (c<-0.06649589720185561, T>() + c<0.05736185185327642, T>() * s)) +
+         s8 * (c<-0.04482850449708469, T>() + c<0.022743902656055522, T>() * s);
 }
 }  // namespace detail
 
@@ -91,23 +93,27 @@ inline double fast_atan2(double y, double x) {
 // k3Pi4, pi - 0 and pi/2 - 0 are pi and pi/2. sigma = -1 when exactly one of |y| > |x| and x < 0
 // holds (kSigma), applied as a sign flip (exact, as the product by -1). The domain test on
 // lo = min and hi = max is the scalar one (lo > 0 and hi <= 2^1000; a NaN lands in lo or hi and
-// fails it); a lane outside it sends both lanes to the scalar function.
+// fails it); a lane outside it sends both lanes to the scalar function. The selects by swap are
+// min(ax, ay) = (ax < ay ? ax : ay) and max(ay, ax) = (ay > ax ? ay : ax), the same condition
+// (also false for NaN). In the domain (lo > 0, finite), the reduced operands are
+// lo - (reduce ? hi : +0) and hi + (reduce ? lo : +0): lo - 0 = lo, hi + 0 = hi and hi + lo =
+// lo + hi exactly.
 INCLINO_ALWAYS_INLINE lanes::V2 fast_atan2x2(lanes::V2 y, lanes::V2 x) {
   using namespace lanes;
   using namespace detail;
   const V2 ax = abs(x), ay = abs(y);
   const M2 swap = ay > ax;
-  const V2 lo = select(swap, ax, ay), hi = select(swap, ay, ax);
-  if (!all((lo > splat(0.0)) & (hi <= splat(0x1p1000)))) [[unlikely]]
+  const V2 lo = min(ax, ay), hi = max(ay, ax);
+  if (!all((lo > splat(0.0)) & (hi <= constant<0x1p1000>()))) [[unlikely]]
     return make(fast_atan2(lane0(y), lane0(x)), fast_atan2(lane1(y), lane1(x)));
-  const M2 reduce = lo > splat(kTanPi8) * hi;
-  const V2 r = select(reduce, lo - hi, lo) / select(reduce, lo + hi, hi);
+  const M2 reduce = lo > constant<kTanPi8>() * hi;
+  const V2 r = (lo - select_or_zero(reduce, hi)) / (hi + select_or_zero(reduce, lo));
   const V2 s = r * r;
   const V2 p = r + (r * s) * atan_q(s);
   const M2 negative_x = x < splat(0.0);
-  V2 c = select_or_zero(reduce, splat(kPi4));
-  c = select(swap, splat(kPi2) - c, c);
-  c = select(negative_x, splat(kPi) - c, c);
+  V2 c = select_or_zero(reduce, constant<kPi4>());
+  c = select(swap, constant<kPi2>() - c, c);
+  c = select(negative_x, constant<kPi>() - c, c);
   return copysign(c + negate_where(swap ^ negative_x, p), y);
 }
 

@@ -35,6 +35,26 @@ inline V2 splat(double a) {
 inline V2 load(const double* p) {
   return {_mm_loadu_pd(p)};
 }
+// p[0], p[1] with p 16-byte aligned: the load can be the operand of the instruction using it.
+inline V2 load_aligned(const double* p) {
+  return {_mm_load_pd(p)};
+}
+
+namespace constants {
+// (C, C) in memory. Not const on purpose, and never written: GCC 12 builds a vector constant it
+// can see as a scalar load and an unpack (two instructions per use); a value it cannot see is
+// loaded as the memory operand of the instruction that uses it (none).
+template <double C>
+struct Pair {
+  alignas(16) static inline double v[2] = {C, C};
+};
+}  // namespace constants
+
+// splat(C) for a constant C, as a memory operand (constants::Pair).
+template <double C>
+inline V2 constant() {
+  return {_mm_load_pd(constants::Pair<C>::v)};
+}
 inline void store(double* p, V2 a) {
   _mm_storeu_pd(p, a.v);
 }
@@ -61,7 +81,7 @@ inline V2 sqrt(V2 a) {
   return {_mm_sqrt_pd(a.v)};
 }
 inline V2 abs(V2 a) {
-  return {_mm_andnot_pd(_mm_set1_pd(-0.0), a.v)};
+  return {_mm_andnot_pd(constant<-0.0>().v, a.v)};
 }
 
 inline M2 operator<(V2 a, V2 b) {
@@ -94,6 +114,14 @@ inline bool all(M2 m) {
 inline V2 select(M2 m, V2 a, V2 b) {
   return {_mm_or_pd(_mm_and_pd(m.v, a.v), _mm_andnot_pd(m.v, b.v))};
 }
+// Lane by lane a < b ? a : b, so b when either is NaN (minpd's rule, one instruction).
+inline V2 min(V2 a, V2 b) {
+  return {_mm_min_pd(a.v, b.v)};
+}
+// Lane by lane a > b ? a : b, so b when either is NaN (maxpd's rule).
+inline V2 max(V2 a, V2 b) {
+  return {_mm_max_pd(a.v, b.v)};
+}
 // Lane by lane std::trunc for |a| < 2^31 (through int32, as static_cast<std::int32_t>).
 inline V2 trunc_small(V2 a) {
   return {_mm_cvtepi32_pd(_mm_cvttpd_epi32(a.v))};
@@ -104,11 +132,11 @@ inline V2 select_or_zero(M2 m, V2 a) {
 }
 // Lane by lane: m ? -a : a (the sign bit flipped, exact).
 inline V2 negate_where(M2 m, V2 a) {
-  return {_mm_xor_pd(a.v, _mm_and_pd(m.v, __m128d{-0.0, -0.0}))};
+  return {_mm_xor_pd(a.v, _mm_and_pd(m.v, constant<-0.0>().v))};
 }
 // Lane by lane std::copysign(mag, sgn).
 inline V2 copysign(V2 mag, V2 sgn) {
-  const __m128d sign = {-0.0, -0.0};
+  const __m128d sign = constant<-0.0>().v;
   return {_mm_or_pd(_mm_andnot_pd(sign, mag.v), _mm_and_pd(sign, sgn.v))};
 }
 
@@ -129,6 +157,13 @@ inline V2 splat(double a) {
 }
 inline V2 load(const double* p) {
   return {{p[0], p[1]}};
+}
+inline V2 load_aligned(const double* p) {
+  return load(p);
+}
+template <double C>
+inline V2 constant() {
+  return splat(C);
 }
 inline void store(double* p, V2 a) {
   p[0] = a.v[0], p[1] = a.v[1];
@@ -170,6 +205,12 @@ inline V2 select(M2 m, V2 a, V2 b) {
 }
 inline V2 select_or_zero(M2 m, V2 a) {
   return select(m, a, splat(0.0));
+}
+inline V2 min(V2 a, V2 b) {
+  return {{a.v[0] < b.v[0] ? a.v[0] : b.v[0], a.v[1] < b.v[1] ? a.v[1] : b.v[1]}};
+}
+inline V2 max(V2 a, V2 b) {
+  return {{a.v[0] > b.v[0] ? a.v[0] : b.v[0], a.v[1] > b.v[1] ? a.v[1] : b.v[1]}};
 }
 inline V2 negate_where(M2 m, V2 a) {
   return {{m.v[0] ? -a.v[0] : a.v[0], m.v[1] ? -a.v[1] : a.v[1]}};

@@ -9,9 +9,20 @@
 // stays motion.
 #include "calib/stillness.hpp"
 
+#include <cmath>
+
 // update() is inline in the header (called per sample by the device's pipeline).
 
 namespace inclino::calib {
+
+StillnessDetector::StillnessDetector(const StillnessConfig& config) : cfg_(config) {
+  // f(v) = dispersion_mg() of a variance v (and the drift of a squared distance): monotone.
+  const auto f = [](double v) { return 1000.0 * std::sqrt(v); };
+  const double motion = cfg_.motion_mg, still = cfg_.still_mg;
+  sq_above_motion_ = least_true([&](double v) { return f(v) > motion; });
+  sq_from_motion_ = least_true([&](double v) { return f(v) >= motion; });
+  sq_from_still_ = least_true([&](double v) { return !(f(v) < still); });
+}
 
 void StillnessDetector::reset() {
   primed_ = false;

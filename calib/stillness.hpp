@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "calib/always_inline.hpp"
+#include "calib/exact_threshold.hpp"
 
 namespace inclino::calib {
 
@@ -23,7 +24,7 @@ struct StillnessConfig {
 
 class StillnessDetector {
  public:
-  explicit StillnessDetector(const StillnessConfig& config = {}) : cfg_(config) {}
+  explicit StillnessDetector(const StillnessConfig& config = {});
 
   // Feeds one reading in g (raw normalized with the nominal sensitivity is fine) taken dt_s
   // after the previous one. Non-finite readings and dt_s <= 0 count as motion.
@@ -50,6 +51,10 @@ class StillnessDetector {
   double var_g2_ = 0.0;
   double quiet_s_ = 0.0;
   double alpha_dt_s_ = 0.0, alpha_ = 0.0;  // alpha for the last dt (the ODR's: exp once)
+  // The thresholds on the squares (calib/exact_threshold.hpp), f(v) = 1000 sqrt(v) in mg:
+  //   f(v) > motion_mg <=> v >= sq_above_motion_,  f(v) >= motion_mg <=> v >= sq_from_motion_,
+  //   f(v) < still_mg <=> v < sq_from_still_.
+  double sq_above_motion_ = 0.0, sq_from_motion_ = 0.0, sq_from_still_ = 0.0;
 };
 
 inline double StillnessDetector::dispersion_mg() const {
@@ -89,15 +94,19 @@ INCLINO_ALWAYS_INLINE void StillnessDetector::update(const Eigen::Vector3d& a, d
   const double alpha = alpha_;
   var_g2_ += alpha * ((a - mean_).squaredNorm() - var_g2_);
   mean_ += alpha * (a - mean_);
-  const double disp = dispersion_mg();
-  const double drift = 1000.0 * (mean_ - anchor_).norm();
-  if (disp > cfg_.motion_mg) {
+  // dispersion_mg() = f(var_g2_) and the drift 1000 |mean - anchor| = f(drift_g2), f(v) =
+  // 1000 sqrt(v), compared through the squares (the thresholds' comment): no square root.
+  // drift_g2 is a sum of squares (>= +0 or NaN); var_g2_ is too with alpha in [0, 1], and a
+  // negative one (f NaN: every comparison false) is kept out of the "below" test explicitly.
+  const double drift_g2 = (mean_ - anchor_).squaredNorm();
+  if (var_g2_ >= sq_above_motion_) {  // dispersion > motion_mg
     still_ = false;
     restart_quiet();
-  } else if (disp < cfg_.still_mg && drift < cfg_.still_mg) {
+  } else if (var_g2_ < sq_from_still_ && var_g2_ >= 0.0 &&
+             drift_g2 < sq_from_still_) {  // both < still_mg
     quiet_s_ += dt_s;
     if (quiet_s_ >= cfg_.min_still_s) still_ = true;
-  } else if (!still_ || drift >= cfg_.motion_mg) {
+  } else if (!still_ || drift_g2 >= sq_from_motion_) {  // drift >= motion_mg
     // In the hysteresis band: a still state holds, a pending quiet period starts over.
     still_ = false;
     restart_quiet();

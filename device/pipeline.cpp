@@ -74,8 +74,11 @@ void Pipeline::set_lanes() {
   for (std::size_t k = 0; k < 4; ++k) {
     const auto r = static_cast<Eigen::Index>(k);
     xm_xy_[k] = {XM_(r, 0), XM_(r, 1)};
+    if (k < 3) r_xy_[k] = {rotation_(0, r), rotation_(1, r)};
     if (k < 3) rt_xy_[k] = {rotation_(r, 0), rotation_(r, 1)};
   }
+  offset_xy_ = {thermal_.offset_lsb_per_c(0), thermal_.offset_lsb_per_c(1)};
+  gain_xy_ = {thermal_.gain_per_c(0), thermal_.gain_per_c(1)};
 }
 
 Pipeline::Pipeline() : X_(calib::factory_default()) {
@@ -130,7 +133,10 @@ Outputs Pipeline::process(const RawSample& sample, std::int64_t now_us) {
   // x and y on the two lanes of calib::lanes (each lane the scalar operation, bit for bit), z
   // alone, every sum in the order of the scalar (and Eigen's) expression.
   using calib::lanes::V2, calib::lanes::load, calib::lanes::splat, calib::lanes::lane0,
-      calib::lanes::lane1, calib::lanes::make;
+      calib::lanes::lane1, calib::lanes::make, calib::lanes::constant;
+  const auto pair = [](const std::array<double, 2>& p) {
+    return calib::lanes::load_aligned(p.data());
+  };
   Outputs out;
   V2 r_xy = make(static_cast<double>(sample.ax), static_cast<double>(sample.ay));
   double r_z = static_cast<double>(sample.az);
@@ -138,15 +144,14 @@ Outputs Pipeline::process(const RawSample& sample, std::int64_t now_us) {
     // calib::compensate (the same operations) without its per-sample active() test.
     const double dT = *sample.temperature_c - thermal_.reference_temperature_c;
     const V2 dT2 = splat(dT);
-    r_xy = (r_xy - load(thermal_.offset_lsb_per_c.data()) * dT2) /
-           (splat(1.0) + load(thermal_.gain_per_c.data()) * dT2);
+    r_xy = (r_xy - pair(offset_xy_) * dT2) / (constant<1.0>() + pair(gain_xy_) * dT2);
     r_z = (r_z - thermal_.offset_lsb_per_c(2) * dT) / (1.0 + thermal_.gain_per_c(2) * dT);
   }
   // M ([r 1] X) as [r 1] XM (fold_mount), in calib::apply's order of operations.
   const double r0 = lane0(r_xy), r1 = lane1(r_xy);
-  V2 h_xy = ((load(xm_xy_[0].data()) * splat(r0) + load(xm_xy_[1].data()) * splat(r1)) +
-             load(xm_xy_[2].data()) * splat(r_z)) +
-            load(xm_xy_[3].data());
+  V2 h_xy =
+      ((pair(xm_xy_[0]) * splat(r0) + pair(xm_xy_[1]) * splat(r1)) + pair(xm_xy_[2]) * splat(r_z)) +
+      pair(xm_xy_[3]);
   double h_z = ((XM_(0, 2) * r0 + XM_(1, 2) * r1) + XM_(2, 2) * r_z) + XM_(3, 2);
   const V2 d_xy = h_xy - h_xy;
   if (!calib::lanes::all(d_xy == splat(0.0)) || !(h_z - h_z == 0.0)) [[unlikely]] {
@@ -157,8 +162,8 @@ Outputs Pipeline::process(const RawSample& sample, std::int64_t now_us) {
   // a = R h in the order of Eigen's product (bit for bit): x, y as (R(i,0) h0 + R(i,1) h1) +
   // R(i,2) h2 on two lanes, z as R(2,0) h0 + (R(2,1) h1 + R(2,2) h2).
   const double h0 = lane0(h_xy), h1 = lane1(h_xy);
-  const V2 a_xy = (load(&rotation_(0, 0)) * splat(h0) + load(&rotation_(0, 1)) * splat(h1)) +
-                  load(&rotation_(0, 2)) * splat(h_z);
+  const V2 a_xy =
+      (pair(r_xy_[0]) * splat(h0) + pair(r_xy_[1]) * splat(h1)) + pair(r_xy_[2]) * splat(h_z);
   const double a_z = rotation_(2, 0) * h0 + (rotation_(2, 1) * h1 + rotation_(2, 2) * h_z);
 
   // Moving average: subtract the sample leaving the window, add the new one.
@@ -175,16 +180,21 @@ Outputs Pipeline::process(const RawSample& sample, std::int64_t now_us) {
     window_sum_.setZero();
     for (std::size_t i = 0; i < window_fill_; ++i) window_sum_ += window_[i];
   }
-  const double fill = static_cast<double>(window_fill_);
-  const V2 g_xy = load(window_sum_.data()) / splat(fill);
-  const double g_z = window_sum_(2) / fill;
+  // x / 1 is x (every double, NaN included): no division while the window holds one sample.
+  V2 g_xy = load(window_sum_.data());
+  double g_z = window_sum_(2);
+  if (window_fill_ != 1) {
+    const double fill = static_cast<double>(window_fill_);
+    g_xy = g_xy / splat(fill);
+    g_z = g_z / fill;
+  }
   calib::lanes::store(out.accel_g.data(), g_xy);
   out.accel_g(2) = g_z;
   // R^T g, as Eigen's product.
   const double g0 = lane0(g_xy), g1 = lane1(g_xy);
-  calib::lanes::store(out.accel_housing_g.data(),
-                      (load(rt_xy_[0].data()) * splat(g0) + load(rt_xy_[1].data()) * splat(g1)) +
-                          load(rt_xy_[2].data()) * splat(g_z));
+  calib::lanes::store(
+      out.accel_housing_g.data(),
+      (pair(rt_xy_[0]) * splat(g0) + pair(rt_xy_[1]) * splat(g1)) + pair(rt_xy_[2]) * splat(g_z));
   out.accel_housing_g(2) = (rotation_(0, 2) * g0 + rotation_(1, 2) * g1) + rotation_(2, 2) * g_z;
   const Eigen::Vector3d a(lane0(a_xy), lane1(a_xy), a_z);
 

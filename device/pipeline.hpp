@@ -7,7 +7,8 @@
 //           axis mapping times the driver's mount matrix, R the taught rotation; body axes)
 //   a_f   = mean of the last `filter_window` a_g      (moving average, 0x2002)
 //   (p,r) = calib::compute_tilt(a_f, mode)            (SPEC section 3; full mode through
-//           calib::FullModeTracker, which keeps its branch while inverted: docs/angles.md)
+//           calib::FullModeTracker's rule (calib::FullModeAngles), which keeps its branch while
+//           inverted: docs/angles.md)
 //   x     = p or -p when 0x6011 bit 0 inverts (r, 0x6021 alike)       (CiA 410)
 //   out   = wrap180(x + offset + differential offset) when 0x6011 bit 1 scales, else wrap180(x);
 //           clamped to +-90 instead of wrapped in horizon mode
@@ -65,19 +66,23 @@ class Pipeline {
   // The mounting folded into X: [r 1] XM = M ([r 1] X) (fold_mount() has the proof).
   void fold_mount();
 
-  // The per-sample products on two lanes (calib/lanes2.hpp) for x and y, z alone: rows k of XM
-  // and of R as (x, y) pairs; R's columns are pairs already (column-major).
+  // The per-sample operands on two lanes (calib/lanes2.hpp) for x and y, z alone, as aligned
+  // (x, y) pairs (each the memory operand of its product): rows k of XM, R's and R^T's columns,
+  // the thermal slopes.
   void set_lanes();
 
   calib::Matrix43 X_, XM_;
-  std::array<std::array<double, 2>, 4> xm_xy_{};  // (XM(k, 0), XM(k, 1))
-  std::array<std::array<double, 2>, 3> rt_xy_{};  // (R(k, 0), R(k, 1)): R^T's columns
+  alignas(16) std::array<std::array<double, 2>, 4> xm_xy_{};   // (XM(k, 0), XM(k, 1))
+  alignas(16) std::array<std::array<double, 2>, 3> r_xy_{};    // (R(0, k), R(1, k))
+  alignas(16) std::array<std::array<double, 2>, 3> rt_xy_{};   // (R(k, 0), R(k, 1))
+  alignas(16) std::array<double, 2> offset_xy_{}, gain_xy_{};  // thermal_'s (x, y) slopes
   calib::ThermalModel thermal_;
   Eigen::Matrix3d mount_ = Eigen::Matrix3d::Identity();     // M
   Eigen::Matrix3d rotation_ = Eigen::Matrix3d::Identity();  // R
   int source_mapping_ = 0, config_mapping_ = 0, effective_mapping_ = 0;
   calib::AngleMode mode_ = calib::AngleMode::full;
-  calib::FullModeTracker full_;  // full mode's branch; reset when the mode changes
+  // Full mode's branch (calib::FullModeTracker's rule, no |a| root); reset when the mode changes.
+  calib::FullModeAngles full_;
   double pitch_sign_ = 1, roll_sign_ = 1;
   double pitch_offset_deg_ = 0, roll_offset_deg_ = 0;  // offset + differential, when scaling
   std::vector<Eigen::Vector3d> window_;

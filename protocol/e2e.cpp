@@ -10,38 +10,14 @@
 
 #include <array>
 
+// The tables are protocol/e2e_tables.hpp's (shared with e2e_crc_le, the register form).
+
 namespace inclino::protocol {
 
 namespace {
 
-using Table = std::array<std::uint8_t, 256>;
-
-// The CRC of each byte value alone with init 0 (MSB first, poly 0x1D): crc' = table[crc ^ byte].
-constexpr Table make_crc8_table() {
-  Table table{};
-  for (int v = 0; v < 256; ++v) {
-    auto crc = static_cast<std::uint8_t>(v);
-    for (int bit = 0; bit < 8; ++bit) {
-      crc = (crc & 0x80) ? static_cast<std::uint8_t>((crc << 1) ^ 0x1D)
-                         : static_cast<std::uint8_t>(crc << 1);
-    }
-    table[static_cast<std::size_t>(v)] = crc;
-  }
-  return table;
-}
-
-constexpr auto kCrc8Table = make_crc8_table();
-
-// kPow[k - 1] = T^k for k = 1..9: T^(k+1)[v] = T[T^k[v]].
-constexpr std::array<Table, 9> make_power_tables() {
-  std::array<Table, 9> t{};
-  t[0] = kCrc8Table;
-  for (std::size_t k = 1; k < t.size(); ++k)
-    for (std::size_t v = 0; v < 256; ++v) t[k][v] = kCrc8Table[t[k - 1][v]];
-  return t;
-}
-
-constexpr auto kPow = make_power_tables();
+constexpr const auto& kCrc8Table = detail::kCrc8Pow[0];  // T
+constexpr const auto& kPow = detail::kCrc8Pow;           // kPow[k - 1] = T^k
 
 }  // namespace
 

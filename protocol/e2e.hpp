@@ -8,6 +8,7 @@
 #include <span>
 
 #include "protocol/can_frame.hpp"
+#include "protocol/e2e_tables.hpp"
 
 namespace inclino::protocol {
 
@@ -16,6 +17,21 @@ std::uint8_t crc8_sae_j1850(std::span<const std::uint8_t> bytes);
 
 // The E2E CRC of a protected frame: CRC-8 over (id & 0xFF), (id >> 8) & 0xFF, data[0..6].
 std::uint8_t e2e_crc(std::uint32_t can_id, std::span<const std::uint8_t, 7> data);
+
+// e2e_crc with data[i] = bits 8i..8i+7 of `data_le` (i = 0..6; bits 56..63 ignored): the same
+// value from a register, nine independent look-ups in T^9..T^1 (protocol/e2e_tables.hpp) XORed.
+inline std::uint8_t e2e_crc_le(std::uint32_t can_id, std::uint64_t data_le) {
+  const auto& t = detail::kCrc8Pow;
+  const auto at = [data_le](int i) {
+    return static_cast<std::size_t>((data_le >> (8 * i)) & 0xFF);
+  };
+  const std::size_t id_lo = 0xFF ^ (can_id & 0xFF);  // init ^ b_0
+  const std::size_t id_hi = (can_id >> 8) & 0xFF;
+  const unsigned a = t[8][id_lo] ^ t[7][id_hi] ^ t[6][at(0)];
+  const unsigned b = t[5][at(1)] ^ t[4][at(2)] ^ t[3][at(3)];
+  const unsigned c = t[2][at(4)] ^ t[1][at(5)] ^ t[0][at(6)];
+  return static_cast<std::uint8_t>(a ^ b ^ c ^ 0xFF);
+}
 
 // The alive counter runs 0..14 and wraps to 0 (15 is never sent).
 inline constexpr std::uint8_t kCounterModulo = 15;

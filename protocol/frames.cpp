@@ -1,7 +1,9 @@
 #include "protocol/frames.hpp"
 
 #include <array>
+#include <bit>
 #include <cmath>
+#include <cstring>
 
 #include "calib/lanes2.hpp"
 
@@ -81,13 +83,13 @@ std::int16_t angle_centideg(double deg) {
 // the truncation through int32 as the cast), angle_centideg itself for both when either lane is
 // off the fast path.
 std::array<std::int16_t, 2> angle_centideg2(double deg0, double deg1) {
-  using calib::lanes::V2, calib::lanes::splat;
-  const V2 q = calib::lanes::make(deg0, deg1) * splat(100.0);
-  const V2 m = calib::lanes::abs(q) + splat(0.5);
-  if (calib::lanes::all(m < splat(17999.0))) [[likely]] {
+  using calib::lanes::V2, calib::lanes::splat, calib::lanes::constant;
+  const V2 q = calib::lanes::make(deg0, deg1) * constant<100.0>();
+  const V2 m = calib::lanes::abs(q) + constant<0.5>();
+  if (calib::lanes::all(m < constant<17999.0>())) [[likely]] {
     const V2 t = calib::lanes::trunc_small(m);
     const V2 frac = m - t;  // exact
-    if (calib::lanes::all((frac > splat(1e-9)) & (frac < splat(1.0 - 1e-9)))) [[likely]] {
+    if (calib::lanes::all((frac > constant<1e-9>()) & (frac < constant<1.0 - 1e-9>()))) [[likely]] {
       const V2 v = calib::lanes::negate_where(q < splat(0.0), t);
       return {static_cast<std::int16_t>(calib::lanes::lane0(v)),
               static_cast<std::int16_t>(calib::lanes::lane1(v))};
@@ -105,10 +107,18 @@ bool angle_in_range(std::int16_t raw) {
 CanFrame encode_tilt(int node, const Tilt& tilt) {
   CanFrame f = make(kTiltBase, node, 8);
   const auto [pitch, roll] = angle_centideg2(tilt.pitch_deg, tilt.roll_deg);
-  put_i16(f, 0, pitch);
-  put_i16(f, 2, roll);
-  f.data[4] = tilt.status;
-  e2e_protect(f, tilt.counter);
+  // Bytes 0..6 in one register, byte i at bits 8i (put_i16's order; byte 6 reserved 0), the
+  // E2E counter as e2e_protect sets it and the CRC from the register (e2e_crc_le): the bytes of
+  // put_i16 and e2e_protect, written once.
+  const std::uint64_t data = static_cast<std::uint64_t>(static_cast<std::uint16_t>(pitch)) |
+                             static_cast<std::uint64_t>(static_cast<std::uint16_t>(roll)) << 16 |
+                             static_cast<std::uint64_t>(tilt.status) << 32 |
+                             static_cast<std::uint64_t>(tilt.counter % kCounterModulo) << 40;
+  const std::uint64_t bytes = data | static_cast<std::uint64_t>(e2e_crc_le(f.id, data)) << 56;
+  if constexpr (std::endian::native == std::endian::little)
+    std::memcpy(f.data.data(), &bytes, sizeof bytes);  // one store
+  else
+    for (std::size_t i = 0; i < 8; ++i) f.data[i] = static_cast<std::uint8_t>(bytes >> (8 * i));
   return f;
 }
 

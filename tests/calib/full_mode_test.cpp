@@ -5,10 +5,13 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <functional>
 #include <iostream>
 #include <numbers>
+#include <random>
 #include <vector>
 
 #include "calib/angles.hpp"
@@ -233,6 +236,49 @@ TEST(CalibFullMode, TrackerReadsPitchingAndRollingOver) {
   fresh.reset();
   fresh.update({0, 0.3, -0.95});
   EXPECT_EQ(fresh.branch(), FullBranch::roll);
+}
+
+// FullModeAngles (the device pipeline's tracker, no root for |a|) against FullModeTracker: the
+// same pitch, roll (bit for bit), valid, inverted, free_fall and branch on random readings of
+// every magnitude, inverted and upright, with NaN and infinities among them, and on readings
+// (0, 0, z) whose |a| is within a few ulps of the free-fall limit 0.3 g either way.
+TEST(CalibFullMode, AnglesOnlyTrackerIsTheTrackerBitForBit) {
+  FullModeTracker full;
+  FullModeAngles angles;
+  std::mt19937_64 rng(14);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<Eigen::Vector3d> readings;
+  for (int i = 0; i < 200000; ++i) {
+    const double scale = std::pow(10.0, 3.0 * u(rng));
+    readings.emplace_back(Eigen::Vector3d(u(rng), u(rng), u(rng)) * scale);
+  }
+  double z = 0.3;
+  for (int i = 0; i < 8; ++i) z = std::nextafter(z, 0.0);
+  for (int i = 0; i < 17; ++i, z = std::nextafter(z, 1.0)) {
+    readings.emplace_back(0.0, 0.0, z);
+    readings.emplace_back(0.0, 0.0, -z);
+    readings.emplace_back(z * 0.6, 0.0, z * 0.8);
+  }
+  readings.emplace_back(NAN, 0.0, 1.0);
+  readings.emplace_back(0.0, INFINITY, 1.0);
+  readings.emplace_back(0.0, 0.0, 0.0);
+  int free_fall = 0, inverted = 0;
+  for (std::size_t i = 0; i < readings.size(); ++i) {
+    const Tilt a = full.update(readings[i]);
+    const Tilt b = angles.update(readings[i]);
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(a.pitch_deg), std::bit_cast<std::uint64_t>(b.pitch_deg))
+        << i;
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(a.roll_deg), std::bit_cast<std::uint64_t>(b.roll_deg))
+        << i;
+    ASSERT_EQ(a.valid, b.valid) << i;
+    ASSERT_EQ(a.inverted, b.inverted) << i;
+    ASSERT_EQ(a.free_fall, b.free_fall) << i;
+    ASSERT_EQ(full.branch(), angles.branch()) << i;
+    free_fall += a.free_fall ? 1 : 0;
+    inverted += a.inverted ? 1 : 0;
+  }
+  EXPECT_GT(free_fall, 1000);  // both sides of the limit were seen
+  EXPECT_GT(inverted, 50000);
 }
 
 }  // namespace

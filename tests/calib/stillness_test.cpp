@@ -4,8 +4,11 @@
 #include <cmath>
 #include <cstdint>
 #include <iterator>
+#include <limits>
 #include <numbers>
+#include <random>
 
+#include "calib/exact_threshold.hpp"
 #include "calib/stillness.hpp"
 #include "sim/random.hpp"
 
@@ -185,6 +188,157 @@ TEST(CalibStillness, BadInputCountsAsMotionAndResetForgets) {
   d.reset();
   EXPECT_FALSE(d.still());
   EXPECT_EQ(d.dispersion_mg(), 0.0);
+}
+
+// The detector as the equations of calib/stillness.cpp state it, with the square roots: the
+// dispersion 1000 sqrt(v) and the drift 1000 |m - anchor| compared with the thresholds in mg.
+struct SqrtReference {
+  StillnessConfig c;
+  bool primed = false, still = false;
+  Eigen::Vector3d m = Eigen::Vector3d::Zero(), anchor = Eigen::Vector3d::Zero();
+  double v = 0, quiet_s = 0;
+  void restart() {
+    quiet_s = 0;
+    anchor = m;
+  }
+  void update(const Eigen::Vector3d& a, double dt) {
+    if (!a.allFinite() || !(dt > 0) || !std::isfinite(dt)) {
+      still = false;
+      restart();
+      return;
+    }
+    if (!primed) {
+      primed = true;
+      m = a;
+      v = 0;
+      restart();
+      return;
+    }
+    if (c.jump_mg > 0 && 1000.0 * std::sqrt((a - m).squaredNorm()) > c.jump_mg) {
+      m = a;
+      v = 1e-6 * c.motion_mg * c.motion_mg;
+      still = false;
+      restart();
+      return;
+    }
+    const double alpha = 1.0 - std::exp(-dt / c.time_constant_s);
+    v += alpha * ((a - m).squaredNorm() - v);
+    m += alpha * (a - m);
+    const double disp = 1000.0 * std::sqrt(v),
+                 drift = 1000.0 * std::sqrt((m - anchor).squaredNorm());
+    if (disp > c.motion_mg) {
+      still = false;
+      restart();
+    } else if (disp < c.still_mg && drift < c.still_mg) {
+      quiet_s += dt;
+      if (quiet_s >= c.min_still_s) still = true;
+    } else if (!still || drift >= c.motion_mg) {
+      still = false;
+      restart();
+    }
+  }
+};
+
+// The square-free decisions (issue 14) against the reference: noise levels that cross both
+// thresholds, slow drifts, jumps, bad samples, several configurations; every sample's still()
+// and quiet time equal (quiet_s is a sum of the same dt in the same order).
+TEST(CalibStillness, DecisionsOnSquaresAreThoseOfTheSquareRoots) {
+  std::mt19937_64 rng(2026);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int still_samples = 0, changes = 0;
+  for (int k = 0; k < 6; ++k) {
+    StillnessConfig c;
+    c.time_constant_s = 0.05 + 0.07 * k;
+    c.still_mg = 4.0 + 2.0 * k;
+    c.motion_mg = 2.0 * c.still_mg;
+    c.min_still_s = 0.05 * k;
+    c.jump_mg = (k % 2 == 1) ? 100.0 : 0.0;
+    StillnessDetector d(c);
+    SqrtReference ref{c};
+    Eigen::Vector3d g(0, 0, 1);
+    double noise_g = 0;
+    bool was_still = false;
+    for (int i = 0; i < 60000; ++i) {
+      if (i % 64 == 0) noise_g = 1e-3 * c.motion_mg * 1.5 * std::fabs(u(rng));
+      g += Eigen::Vector3d(u(rng), u(rng), u(rng)) * 2e-5;
+      if (i % 3001 == 0) g = Eigen::Vector3d(u(rng), u(rng), u(rng));
+      Eigen::Vector3d a = g + noise_g * Eigen::Vector3d(u(rng), u(rng), u(rng));
+      if (i % 7919 == 11) a(2) = NAN;
+      const double dt = (i % 331 == 0) ? 0.0 : (i % 17 == 0 ? 0.013 : 0.01);
+      d.update(a, dt);
+      ref.update(a, dt);
+      ASSERT_EQ(d.still(), ref.still) << k << " " << i;
+      ASSERT_EQ(d.quiet_s(), ref.quiet_s) << k << " " << i;
+      ASSERT_EQ(d.dispersion_mg(), 1000.0 * std::sqrt(ref.v)) << k << " " << i;
+      still_samples += d.still() ? 1 : 0;
+      changes += d.still() != was_still ? 1 : 0;
+      was_still = d.still();
+    }
+  }
+  // The input exercised both states and the transitions, not one side only.
+  EXPECT_GT(still_samples, 10000);
+  EXPECT_GT(changes, 100);
+}
+
+// least_true (calib/exact_threshold.hpp), which gives the detector its thresholds on the squares:
+// each comparison of f(v) = 1000 sqrt(v) against the comparison itself at the threshold, its
+// neighbour doubles and random v of every magnitude, and two thresholds worked out by hand.
+double f_mg(double v) {
+  return 1000.0 * std::sqrt(v);
+}
+
+// v near t (its neighbours), then random doubles of every exponent, +0, +inf and NaN.
+template <class Check>
+void for_test_values(double t, Check check) {
+  if (!std::isnan(t)) {
+    double v = t;
+    for (int i = 0; i < 4; ++i) v = std::nextafter(v, 0.0);
+    for (int i = 0; i < 9; ++i, v = std::nextafter(v, INFINITY)) check(v);
+  }
+  std::mt19937_64 rng(1217);
+  std::uniform_real_distribution<double> mant(1.0, 2.0);
+  std::uniform_int_distribution<int> expo(-1074, 1023);
+  for (int i = 0; i < 200000; ++i) check(std::ldexp(mant(rng), expo(rng)));
+  std::uniform_real_distribution<double> near(0.5, 2.0);  // around the thresholds' squares
+  for (int i = 0; i < 200000; ++i) check(near(rng) * (std::isnan(t) || t == 0 ? 1.0 : t));
+  check(0.0);
+  check(-0.0);
+  check(std::numeric_limits<double>::infinity());
+  check(std::numeric_limits<double>::quiet_NaN());
+}
+
+TEST(CalibStillnessThreshold, GreaterThanIsTheSquareComparedWithTheThreshold) {
+  for (const double m : {10.0, 20.0, 16.0, 8.0, 0.3, 1e-9, 12345.678}) {
+    const double t = least_true([m](double v) { return f_mg(v) > m; });
+    for_test_values(t, [&](double v) { ASSERT_EQ(f_mg(v) > m, v >= t) << m << " " << v; });
+  }
+}
+
+TEST(CalibStillnessThreshold, LessThanAndAtLeastAreTheSquareComparedWithTheThreshold) {
+  for (const double m : {10.0, 20.0, 8.0, 16.0, 0.0, -1.0}) {
+    const double below = least_true([m](double v) { return !(f_mg(v) < m); });
+    const double from = least_true([m](double v) { return f_mg(v) >= m; });
+    for_test_values(below, [&](double v) { ASSERT_EQ(f_mg(v) < m, v < below) << m << " " << v; });
+    for_test_values(from, [&](double v) { ASSERT_EQ(f_mg(v) >= m, v >= from) << m << " " << v; });
+  }
+}
+
+TEST(CalibStillnessThreshold, ThresholdsAreTheSquaresWorkedOutByHand) {
+  // 1000 sqrt(v) > 10 first for v just above 1e-4: sqrt(1e-4) = 0.01 (1e-4 as a double is
+  // 1e-4 (1 - 4.8e-17), its root rounds to the double 0.01, times 1000 rounds to 10, not > 10);
+  // the threshold is within a few ulps of 1e-4, and f there is 10 + one ulp of 10.
+  const double t10 = least_true([](double v) { return f_mg(v) > 10.0; });
+  EXPECT_NEAR(t10, 1e-4, 1e-4 * 1e-15);
+  EXPECT_EQ(f_mg(t10), std::nextafter(10.0, 20.0));
+  EXPECT_EQ(f_mg(std::nextafter(t10, 0.0)), 10.0);
+  // sqrt(v) >= 0.3 from v within an ulp or two of 0.09.
+  const double t03 = least_true([](double v) { return std::sqrt(v) >= 0.3; });
+  EXPECT_NEAR(t03, 0.09, 0.09 * 1e-15);
+  EXPECT_EQ(std::sqrt(t03), 0.3);
+  EXPECT_LT(std::sqrt(std::nextafter(t03, 0.0)), 0.3);
+  // Always true: +0; never true: NaN (so "v >= t" is false like the comparison).
+  EXPECT_EQ(least_true([](double) { return true; }), 0.0);
+  EXPECT_TRUE(std::isnan(least_true([](double v) { return f_mg(v) > INFINITY; })));
 }
 
 }  // namespace

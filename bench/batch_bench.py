@@ -40,6 +40,9 @@ ap.add_argument("--units", default="1,4,16", help="batch sizes, comma-separated"
 ap.add_argument("--seconds", default="2", help="capture time per face, s (calibrate --seconds)")
 ap.add_argument("--orientations", type=int, default=20)
 ap.add_argument("--quick", action="store_true", help="1 and 2 units, 3 orientations (smoke run)")
+ap.add_argument("--keep", metavar="DIR",
+                help="keep each batch's --out folder, its bus log and the gateway's stderr in "
+                     "DIR/batch-N (under scripts/with-vcan DIR must be writable there: build/)")
 args = ap.parse_args()
 if args.quick:
     args.units, args.orientations = "1,2", 3
@@ -79,6 +82,7 @@ def load_of(log_path, nodes):
     begin = max(v[0] for v in raw.values())
     end = min(v[-1] for v in raw.values())
     busiest = [0.0, 0.0]
+    busiest_frames = []
     sec = begin
     while sec + 1.0 <= end:
         chunk = [x for t, x in lines if sec <= t <= sec + 1.0]
@@ -88,11 +92,43 @@ def load_of(log_path, nodes):
                 # read is at most a frame period high).
                 f.writelines(frames)
                 path = f.name
-            if len(frames) > 1:
-                busiest[k] = max(busiest[k], stats(path) or 0.0)
+            load = (stats(path) or 0.0) if len(frames) > 1 else 0.0
+            if load > busiest[k]:
+                busiest[k] = load
+                if k == 1:
+                    busiest_frames = frames
             os.unlink(path)
         sec += 1.0
-    return stats(log_path), busiest[0], busiest[1]
+    return stats(log_path), busiest[0], busiest[1], composition(busiest_frames)
+
+
+def composition(frames):
+    """What a second's frames were: {kind: count}, kind by COB-ID (CiA 301 predefined
+    connection set) and, for an SDO request or answer that names one, its object index."""
+    kinds = {}
+    for x in frames:
+        cid, data = x.split()[2].split("#")
+        c = int(cid, 16)
+        base = c & 0x780
+        if base == 0x380:
+            kind = "Raw (TPDO3)"
+        elif base in (0x180, 0x280):
+            kind = "Tilt/Accel TPDO"
+        elif base in (0x580, 0x600):
+            cs = int(data[0:2], 16) >> 5 if data else -1
+            # initiate requests, their answers and aborts name the index; segments do not
+            named = (base == 0x600 and cs in (1, 2, 4)) or (base == 0x580 and cs in (2, 3, 4))
+            kind = f"SDO {data[4:6]}{data[2:4]}".upper() if named else "SDO segment"
+        elif base == 0x480:
+            kind = "Alarm TPDO"
+        elif base == 0x700:
+            kind = "heartbeat"
+        elif base == 0x080:
+            kind = "EMCY"
+        else:
+            kind = f"other {cid}"
+        kinds[kind] = kinds.get(kind, 0) + 1
+    return kinds
 
 
 def tilt_error(bus_, devs, orientations):
@@ -115,6 +151,43 @@ def tilt_error(bus_, devs, orientations):
     return worst
 
 
+def unit_steps(result):
+    """{step: ms} of one unit's result.json: its timings' top-level steps (the barrier's wait
+    `table_wait_ms` apart from the step it interrupts), summed over the faces the rig move, the
+    settling, the capture and the face-end check (`face_*`, parts of capture_ms), and the time
+    its SDO requests waited for the batch's budget (parts of every step)."""
+    timings = result["timings"]
+    steps = {k: v for k, v in timings.items() if k.endswith("_ms")}
+    for part in ("rig_ms", "settle_ms", "capture_ms", "check_ms"):
+        steps["face_" + part] = sum(f[part] for f in timings.get("faces", []))
+    steps["sdo_budget_wait_ms"] = result.get("bus", {}).get("sdo_budget_wait_ms", 0)
+    return steps
+
+
+def print_steps(results):
+    """Where the time goes: per step, one unit's ms beside the median and the slowest unit of
+    each larger batch, and the wall time outside the units' runs (gateway start, reports)."""
+    keys = []
+    for r in results:
+        for s in r["steps"]:
+            keys += [k for k in s if k not in keys]
+    head = "".join(f" {str(r['units']) + ' med':>9} {str(r['units']) + ' max':>9}"
+                   for r in results)
+    print(f"{'step (ms)':<28}{head}")
+    for k in keys:
+        cells = ""
+        for r in results:
+            v = [s.get(k, 0) for s in r["steps"]]
+            cells += f" {statistics.median(v):9.0f} {max(v):9.0f}"
+        print(f"{k:<28}{cells}")
+    cells = "".join(f" {'':>9} {(r['wall_s'] - max(r['durations'])) * 1000:9.0f}"
+                    for r in results)
+    print(f"{'wall - slowest unit':<28}{cells}")
+    for k in results[0]["outside_ms"]:
+        cells = "".join(f" {'':>9} {r['outside_ms'][k]:9.0f}" for r in results)
+        print(f"{'  ' + k:<28}{cells}")
+
+
 def run_batch(n):
     secret = os.urandom(32)
     bus_ = lib.bus("vcan0")
@@ -126,17 +199,25 @@ def run_batch(n):
             d.secret = secret
             d.start(bus_)
             devs.append(d)
-        out = tempfile.mkdtemp(prefix=f"inclino-batch{n}-")
+        if args.keep:
+            out = os.path.join(args.keep, f"batch-{n}")
+            os.makedirs(out, exist_ok=True)
+        else:
+            out = tempfile.mkdtemp(prefix=f"inclino-batch{n}-")
         dump_path = os.path.join(out, "bus.log")
         with open(dump_path, "wb") as dump_file:
             dump = subprocess.Popen(["candump", "-L", "vcan0"], stdout=dump_file)
             t0 = time.monotonic()
+            launched_s = time.time()
             p = subprocess.run([gateway, "calibrate", "--can", "vcan0", "--nodes",
                                 f"10-{9 + n}", "--secret-file", devs[0].secret_file, "--rig",
                                 "sim", "--seconds", args.seconds, "--bitrate", "250000", "--out",
                                 out, "--json", "--sdo-timeout-ms", "5000"],
                                capture_output=True, text=True)
             wall = time.monotonic() - t0
+            exited_s = time.time()
+            with open(os.path.join(out, "calibrate.stderr"), "w") as f:
+                f.write(p.stderr)
             dump.terminate()
             dump.wait(timeout=10)
         if p.returncode != 0:
@@ -149,12 +230,24 @@ def run_batch(n):
         batch = json.loads(p.stdout)
         lost = sum(u["result"]["capture"]["raw_lost"] + u["result"]["capture"]["raw_corrupt"]
                    for u in batch["units"])
-        mean_load, busiest, busiest_no_rig = load_of(dump_path, [d.node for d in devs])
+        mean_load, busiest, busiest_no_rig, busiest_kinds = load_of(dump_path,
+                                                                    [d.node for d in devs])
         errors = tilt_error(bus_, devs, lib.random_orientations(args.orientations, 60, seed=7))
         return {"units": n, "wall_s": wall, "plan": batch["options"]["bus_plan"], "lost": lost,
                 "mean_load": mean_load, "busiest_load": busiest,
-                "busiest_no_rig": busiest_no_rig, "errors": errors,
+                "busiest_no_rig": busiest_no_rig, "busiest_kinds": busiest_kinds,
+                "errors": errors,
                 "durations": [u["result"]["duration_s"] for u in batch["units"]],
+                "steps": [unit_steps(u["result"]) for u in batch["units"]],
+                # the wall time outside the units' runs: the gateway's start to the batch's
+                # start, the batch's span beyond its slowest unit (threads starting, each unit's
+                # report after its total_ms), the batch files and the exit
+                "outside_ms": {
+                    "process start": (batch["started_at_s"] - launched_s) * 1000,
+                    "batch beyond slowest unit":
+                        (batch["finished_at_s"] - batch["started_at_s"]
+                         - max(u["result"]["duration_s"] for u in batch["units"])) * 1000,
+                    "batch files, exit": (exited_s - batch["finished_at_s"]) * 1000},
                 "p95_high": max(u["certificate_p95_high_deg"] or 0 for u in batch["units"]),
                 # each unit's error against its own certificate: part-to-part spread apart
                 "vs_own_cert": max(errors[u["node"]] / u["certificate_p95_high_deg"]
@@ -179,6 +272,11 @@ for r in results:
           f"{r['busiest_load']:11.1f} {r['busiest_no_rig']:9.1f} {r['lost']:5d} {max(e):13.4f} "
           f"{statistics.median(e):7.4f} "
           f"{r['p95_high']:9.4f} {r['vs_own_cert']:12.2f}")
+print_steps(results)
+for r in results:
+    kinds = ", ".join(f"{k} {v}" for k, v in sorted(r["busiest_kinds"].items(),
+                                                     key=lambda kv: -kv[1]))
+    print(f"busiest second of {r['units']} (w/o rig), frames: {kinds}")
 for r in results:
     e = list(r["errors"].values())
     ratio = r["wall_s"] / one

@@ -22,6 +22,15 @@ SecurityAccess::SecurityAccess(Secret secret, std::uint32_t serial, SeedSource s
       serial_(serial),
       seeds_(seeds ? std::move(seeds) : SeedSource(rand_seed)) {
   if (secret_.empty()) throw std::invalid_argument("SecurityAccess: empty secret");
+  if (!seeds) {
+    // OpenSSL sets up its DRBG and fetches SHA-256 on first use: measured 120-180 ms and 10 ms
+    // in the emulated test guest (4 ms natively), against 0.1 ms afterwards. Done here, at boot,
+    // so that the first seed request is answered in an SDO transfer's time (sixteen units
+    // unlocking together used to spend it at once). The seed drawn here is never issued.
+    crypto::Seed discard{};
+    (void)rand_seed(discard);
+    (void)crypto::unlock_key(secret_.bytes(), serial_, discard);
+  }
 }
 
 bool SecurityAccess::locked_out(std::int64_t now_us) const {

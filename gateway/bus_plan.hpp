@@ -7,9 +7,13 @@
 //   Tilt       1000 / tilt_period_ms  unless paused     8 bytes   (0x2200:6 bit 0)
 //   Accel      1000 / accel_period_ms unless paused     8 bytes   (0x2200:6 bit 1)
 //   heartbeat  1000 / heartbeat_ms                      1 byte
-//   SDO        keep-alive 2/s + per face 20 / capture_s 8 bytes   (close the Raw window 2, its
+//   SDO        keep-alive 2/s + 20 per face end        8 bytes   (close the Raw window 2, its
 //              48-byte report segmented 16: initiate 2 + 7 segments x 2, the temperature 2)
 //   bits/s = units * sum(rate_i * bits_i),   load % = 100 * bits/s / bit rate
+// The units turn together, so the busiest second holds every unit's face end (ceil(1 /
+// capture_s) of them): its SDO is 2 + 20 * ceil(1 / capture_s) frames a unit; over a whole face
+// the mean is 2 + 20 / capture_s. The plan must fit the busiest second; the SDO budget of the
+// batch (gateway/sdo_budget.hpp) holds every second to the limit whatever the units send.
 // The Alarm TPDO (on change only, a few frames per face) and EMCY are left out: the limit's
 // margin covers them.
 //
@@ -32,10 +36,16 @@ struct BusPlan {
   int raw_divider = 1;  // 0x2200:5
   bool quiet = false;   // 0x2200:6 = 3 (Tilt and Accel paused)
   double raw_hz = 0;    // odr_hz / raw_divider
-  double frames_per_s = 0, bits_per_s = 0, load_percent = 0;  // the whole bus, all units
+  // The busiest second, the whole bus (all units): what the limit is checked against.
+  double frames_per_s = 0, bits_per_s = 0, load_percent = 0;
+  double mean_load_percent = 0;  // the face ends spread over the capture
+  double stream_bits_per_s = 0;  // of that, the continuous streams (no SDO)
   bool fits = false;  // load_percent <= max_load_percent (false: even divider 100 is over)
 };
 
+// One unit's continuous streams in its session: Raw every raw_divider-th sample, Tilt and Accel
+// when on, the heartbeat; bit/s at worst-case stuffing (what the SDO budget counts).
+double unit_stream_bits_per_s(const BusPlanInput& in, int raw_divider, bool tilt_on, bool accel_on);
 // The bus all `in.units` units put on the wire with this divider (clamped to >= 1), paused or not.
 BusPlan bus_of(const BusPlanInput& in, int raw_divider, bool quiet);
 // The plan for `in` (see the top of this file).

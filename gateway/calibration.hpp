@@ -112,8 +112,12 @@ class Calibration {
   void say(const char* format, ...) __attribute__((format(printf, 2, 3)));
   // The unit's line on the batch board (nothing outside a batch).
   void show_state(const std::string& text);
-  // The sim rig's table turns: in a batch, waits until every unit still running is here.
-  void table_turn();
+  // The sim rig's table turns: in a batch, waits until every unit still running is here; the
+  // time so far goes to timings[step_key], the wait to timings["table_wait_ms"].
+  void table_turn(const char* step_key);
+  // In a batch: tells the SDO budget this unit's streams now (raw_divider_now_, tilt_on_,
+  // accel_on_), or none once its session is over.
+  void report_streams(bool in_session);
   int fail(const std::string& step, const std::string& why, int code);
   // True when Ctrl-C was pressed: the caller fails the step (nothing is written after it).
   bool interrupted() const { return g_calibrate_abort; }
@@ -200,11 +204,14 @@ class Calibration {
   std::uint64_t capture_start_samples_ = 0;
   int round_ = 1;
   int last_progress_step_ = -1;
-  int mapping_ = 0;                                         // 0x2103:6
+  std::string last_board_key_;  // the board line without its percentage, as shown last
+  int mapping_ = 0;             // 0x2103:6
   Eigen::Matrix3d rotation_ = Eigen::Matrix3d::Identity();  // 0x2103:3..5
   int filter_window_ = 10;                                  // 0x2002
   int accel_every_ = 0;      // snapshots: every n-th Accel frame (0: 0x2020 over SDO)
   int raw_divider_now_ = 1;  // 0x2200:5 as last written (after a batch's capture: 100)
+  bool tilt_on_ = true, accel_on_ = true;  // 0x2200:6 as last written (a batch pauses both)
+  std::int64_t budget_wait_ms_ = 0;        // SDO requests' waits for the batch's budget
   std::pair<std::string, std::string> failure_;
   nlohmann::json result_;
   nlohmann::json placements_ = nlohmann::json::array();

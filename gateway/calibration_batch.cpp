@@ -21,8 +21,35 @@
 
 namespace inclino::gateway {
 
-BatchLink::BatchLink(const std::vector<int>& nodes, bool tty) : running_(nodes.size()), tty_(tty) {
+BatchLink::BatchLink(const std::vector<int>& nodes, bool tty, double limit_bits_per_s)
+    : running_(nodes.size()), budget_(limit_bits_per_s), tty_(tty) {
   for (const int n : nodes) lines_[n] = "waiting";
+}
+
+std::int64_t BatchLink::pace() {
+  const auto start_ms = calibrate_mono_ms();
+  for (;;) {
+    std::int64_t wait_ms = 0;
+    {
+      std::lock_guard lock(budget_mutex_);
+      wait_ms = budget_.admit(2, calibrate_mono_ms());  // the request and its answer
+    }
+    if (wait_ms == 0) return calibrate_mono_ms() - start_ms;
+    // A rate limit, not a synchronisation: the budget says when there is room again.
+    std::this_thread::sleep_for(std::chrono::milliseconds(wait_ms));
+  }
+}
+
+void BatchLink::set_streams(int node, double bits_per_s) {
+  for (;;) {
+    std::int64_t wait_ms = 0;
+    {
+      std::lock_guard lock(budget_mutex_);
+      wait_ms = budget_.set_streams(node, bits_per_s, calibrate_mono_ms());
+    }
+    if (wait_ms == 0) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(wait_ms));
+  }
 }
 
 void BatchLink::table_turn() {
@@ -153,7 +180,7 @@ std::optional<std::vector<int>> number_units(const std::string& iface, int first
 int run_batch(const CalibrateOptions& o) {
   const auto& nodes = o.nodes;
   const bool tty = ::isatty(2) != 0;
-  BatchLink link(nodes, tty);
+  BatchLink link(nodes, tty, o.bit_rate_bps * o.max_load_percent / 100.0);
   std::vector<int> codes(nodes.size(), 0);
   std::vector<nlohmann::json> results(nodes.size());
   const double started_s = unix_now_s();
@@ -175,10 +202,11 @@ int run_batch(const CalibrateOptions& o) {
   std::fprintf(
       stderr,
       "calibrate: bus plan for %zu units at %.0f kbit/s: Raw %.1f Hz (every %d. sample)%s: "
-      "%.0f frames/s, %.0f bit/s worst case = %.1f %% (limit %.0f %%)\n",
+      "the busiest second (every unit's face end) %.0f frames, %.0f bit worst case = %.1f %% "
+      "(mean %.1f %%; limit %.0f %%, every second held to it by a shared SDO budget)\n",
       nodes.size(), o.bit_rate_bps / 1000, plan.raw_hz, plan.raw_divider,
       plan.quiet ? ", Tilt and Accel paused" : "", plan.frames_per_s, plan.bits_per_s,
-      plan.load_percent, o.max_load_percent);
+      plan.load_percent, plan.mean_load_percent, o.max_load_percent);
   std::fprintf(stderr, "calibrate: %zu units on %s: %s/node-N/ for each, %s/batch.json\n",
                nodes.size(), o.iface.c_str(), o.out_dir.c_str(), o.out_dir.c_str());
   std::vector<std::thread> units;
@@ -248,7 +276,8 @@ int run_batch(const CalibrateOptions& o) {
                     {"tilt_accel_paused", plan.quiet},
                     {"frames_per_s", plan.frames_per_s},
                     {"bits_per_s", plan.bits_per_s},
-                    {"load_percent", plan.load_percent}}}};
+                    {"load_percent", plan.load_percent},
+                    {"mean_load_percent", plan.mean_load_percent}}}};
   const std::string batch = batch_json(info, batch_units);
   std::ofstream(o.out_dir + "/" + kBatchJsonFile) << batch << "\n";
   std::ofstream(o.out_dir + "/" + kBatchJunitFile) << batch_junit_xml(info, batch_units);

@@ -4,12 +4,16 @@
 //     position) only once every unit still running has finished the current one (a barrier); a
 //     unit that ends, stored or failed, leaves it, so a failed unit never holds up the others;
 //   - the board: one line per unit with its state, redrawn in place on a terminal, or a plain
-//     line each time a unit's state changes (the percentage left out) when not a terminal.
+//     line each time a unit's state changes (the percentage left out) when not a terminal;
+//   - the SDO budget (gateway/sdo_budget.hpp): every unit's SDO requests wait for room under the
+//     bus load limit beside the streams of the units in their session, so that no second of
+//     the batch is over the limit, face ends, writes and commits of sixteen units included.
 // Each unit writes its own DIR/node-N/{capture.log,calibrate.log,result.json,report.*}; the
 // batch writes DIR/batch.json.
 #pragma once
 
 #include <condition_variable>
+#include <cstdint>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -17,12 +21,19 @@
 #include <vector>
 
 #include "gateway/calibration.hpp"
+#include "gateway/sdo_budget.hpp"
 
 namespace inclino::gateway {
 
 class BatchLink {
  public:
-  BatchLink(const std::vector<int>& nodes, bool tty);
+  // limit_bits_per_s: the bus load limit (--max-load-percent of --bitrate) the budget keeps.
+  BatchLink(const std::vector<int>& nodes, bool tty, double limit_bits_per_s);
+  // Before an SDO request: waits until the budget has room for it and its answer; the ms waited.
+  std::int64_t pace();
+  // From now on `node`'s continuous streams take bits_per_s (0: its session is over); a rise
+  // waits until the budget has room for it (call it before the request that raises them).
+  void set_streams(int node, double bits_per_s);
   // The table turns: returns once every unit still running has called it (or left).
   void table_turn();
   // This unit is done with the table (its run ended): the others no longer wait for it.
@@ -38,6 +49,8 @@ class BatchLink {
   std::mutex table_mutex_;
   std::condition_variable table_cv_;
   std::size_t running_ = 0, arrived_ = 0, turn_ = 0;
+  std::mutex budget_mutex_;
+  SdoBudget budget_;
   std::mutex mutex_;
   bool tty_;
   std::map<int, std::string> lines_, printed_;  // printed_: what plain mode printed last

@@ -113,9 +113,15 @@ int Calibration::check_face(calib::Position face) {
 void Calibration::progress(const CaptureStatus& s, const std::string& target) {
   const auto now = calibrate_mono_ms();
   if (batch_ != nullptr) {  // the board redraws at its own rate; plain lines on state changes
+    // A state change at once, the percentage at most every 100 ms (sixteen units' Raw frames
+    // would otherwise format 800 lines a second for a board drawn 4 times a second).
     const std::string face = s.face ? housing_name(*s.face) : "ambiguous";
-    show_state(fmt::format("[{}/6] {:<7} face {:<9} {:<6} {:<9} {:3.0f}%", s.done, target, face,
-                           s.still ? "still" : "moving", to_string(s.state), s.progress * 100));
+    std::string key = fmt::format("[{}/6] {:<7} face {:<9} {:<6} {:<9}", s.done, target, face,
+                                  s.still ? "still" : "moving", to_string(s.state));
+    if (key == last_board_key_ && now - last_progress_ms_ < 100) return;
+    last_progress_ms_ = now;
+    show_state(fmt::format("{} {:3.0f}%", key, s.progress * 100));
+    last_board_key_ = std::move(key);
     return;
   }
   const bool tty = ::isatty(2) != 0;
@@ -209,7 +215,7 @@ int Calibration::capture_round(int round, std::optional<double> rig_temperature_
                              {"sensor_face", calib::position_name(calib::sensor_face(mapping_, p))},
                              {"pitch_deg", angles.pitch_deg},
                              {"roll_deg", angles.roll_deg}});
-      table_turn();  // a batch's units turn together
+      table_turn("capture_ms");  // a batch's units turn together
       const auto move_ms = calibrate_mono_ms();
       if (!sdo_ok(move_rig(*sdo_, angles.pitch_deg, angles.roll_deg),
                   "rig " + std::string(calib::position_name(p))))

@@ -70,7 +70,11 @@ bool Calibration::start_snapshots() {
       !sdo_ok(sdo_->read(0x1801, 5, period_ms), "verify (Accel period)"))
     return false;
   if ((cob_id & 0x80000000u) != 0 || period_ms == 0) return true;  // off: over SDO
-  if (o_.quiet && !sdo_ok(sdo_->write(0x2200, 6, 1, 1), "verify (resume Accel)")) return false;
+  if (o_.quiet) {
+    accel_on_ = true;
+    report_streams(true);  // before the request that raises them
+    if (!sdo_ok(sdo_->write(0x2200, 6, 1, 1), "verify (resume Accel)")) return false;
+  }
   accel_every_ = std::max(1, static_cast<int>(std::ceil(filter_window_ * 10.0 / period_ms)));
   const auto n = static_cast<std::uint32_t>(o_.node);
   raw_bus_->set_filters({{protocol::kRawBase + n, 0x7FF},
@@ -131,7 +135,7 @@ int Calibration::verify_positions(double predicted_deg, std::vector<VerifyResult
     }
     const auto timeout_ms = o_.rig == "sim" ? 30000 : 300000;
     if (o_.rig == "sim") {
-      table_turn();  // a batch's units turn together
+      table_turn("verify_positions_ms");  // a batch's units turn together
       const auto angles =
           tilted_rig_angles(*sim::rig_gravity(t.pitch_deg, t.roll_deg), rig_error, rng_);
       if (!sdo_ok(move_rig(*sdo_, angles.pitch_deg, angles.roll_deg), "verify (rig)")) return -1;

@@ -18,6 +18,7 @@
 #include "calib/mounting.hpp"
 #include "calib/solve.hpp"
 #include "calib/thermal.hpp"
+#include "gateway/bus_plan.hpp"
 #include "gateway/calibration.hpp"
 #include "gateway/calibration_batch.hpp"
 #include "gateway/calibration_record.hpp"
@@ -74,8 +75,20 @@ void Calibration::show_state(const std::string& text) {
   if (batch_ != nullptr) batch_->set_state(o_.node, text);
 }
 
-void Calibration::table_turn() {
-  if (batch_ != nullptr) batch_->table_turn();
+void Calibration::table_turn(const char* step_key) {
+  if (batch_ == nullptr) return;
+  lap(step_key);
+  batch_->table_turn();
+  lap("table_wait_ms");
+}
+
+void Calibration::report_streams(bool in_session) {
+  if (batch_ == nullptr) return;
+  BusPlanInput in;
+  in.odr_hz = kDeviceOdrHz;
+  batch_->set_streams(
+      o_.node,
+      in_session ? unit_stream_bits_per_s(in, raw_divider_now_, tilt_on_, accel_on_) : 0.0);
 }
 
 void Calibration::write_report(const std::vector<PositionResidual>& rows) {
@@ -116,6 +129,7 @@ void Calibration::end_session() {
   session_started_ = false;
   sdo_->write(0x2200, 1, 0, 1);
   sdo_->write(0x2300, 3, 0, 1);  // relock
+  report_streams(false);
 }
 
 int Calibration::run() {
@@ -151,6 +165,7 @@ int Calibration::run() {
   raw_bus_->set_filters({{P::kHeartbeatBase + n, 0x7FF}, {P::kTiltBase + n, 0x7FF}});
   sdo_bus_->set_filters({{P::kSdoTxBase + n, 0x7FF}});
   sdo_ = std::make_unique<SdoClient>(*sdo_bus_, o_.node, o_.sdo_timeout_ms);
+  if (batch_ != nullptr) sdo_->set_pacer([this] { budget_wait_ms_ += batch_->pace(); });
 
   // 1. Find the node, read identity and the current parameters.
   say("calibrate: looking for node %d on %s\n", o_.node, o_.iface.c_str());
@@ -239,6 +254,10 @@ int Calibration::run() {
   // can be among them before the session starts).
   for (bus::RxFrame rx; raw_bus_->receive(rx, 0) == bus::BusStatus::kOk;) {
   }
+  // The session's streams join the batch's budget before the request that starts them.
+  raw_divider_now_ = o_.raw_divider;
+  tilt_on_ = accel_on_ = !o_.quiet;
+  report_streams(true);
   if (!sdo_ok(sdo_->write(0x2200, 1, 1, 1), "start session")) {
     sdo_->write(0x2300, 3, 0, 1);  // relock: the unlock must not outlive a failed start
     return fail(failure_.first, failure_.second, kExitBus);
@@ -254,7 +273,6 @@ int Calibration::run() {
       !sdo_ok(sdo_->write(0x2200, 5, static_cast<std::uint32_t>(o_.raw_divider), 1),
               "start session (Raw divider)"))
     return fail(failure_.first, failure_.second, kExitBus);
-  raw_divider_now_ = o_.raw_divider;
   result_["bus"] = {{"raw_divider", o_.raw_divider},
                     {"raw_hz", kDeviceOdrHz / o_.raw_divider},
                     {"tilt_accel_paused", o_.quiet}};
@@ -368,6 +386,7 @@ int Calibration::run() {
     if (!sdo_ok(sdo_->write(0x2200, 5, 100, 1), "write (slow the Raw stream)"))
       return fail(failure_.first, failure_.second, kExitBus);
     raw_divider_now_ = 100;
+    report_streams(true);
   }
   lap("solve_ms");
   // 5. Write, commit, read back the CRC.
@@ -490,6 +509,8 @@ int Calibration::run() {
   }
   // A store inside the session ends it and relocks the device: nothing left to stop.
   session_started_ = false;
+  report_streams(false);
+  result_["bus"]["sdo_budget_wait_ms"] = budget_wait_ms_;
   result_["crc32"] = crc;
   result_["ok"] = true;
   lap("store_ms");

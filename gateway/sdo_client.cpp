@@ -110,6 +110,7 @@ bool SdoClient::drain_channel(P::SdoAddress address) {
 
 bool SdoClient::send(const P::CanFrame& frame, P::SdoAddress address) {
   if (!drain_channel(address)) return false;
+  if (pacer_) pacer_();
   if (bus_.send(frame) == bus::BusStatus::kOk) return true;
   failure_ = {P::Error::kGeneral, 0, where(address) + ": send failed: " + bus_.last_error()};
   return false;

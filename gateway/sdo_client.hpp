@@ -15,9 +15,11 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bus/can_iface.hpp"
@@ -66,6 +68,9 @@ class SdoClient {
   // Answers dropped because they came after their request's timeout.
   std::uint64_t stale_answers() const { return stale_answers_; }
 
+  // Called before every request frame is sent (may wait): a batch's shared SDO budget
+  // (gateway/sdo_budget.hpp). Empty: none.
+  void set_pacer(std::function<void()> before_request) { pacer_ = std::move(before_request); }
   // Changes how long a response is awaited.
   void set_timeout_ms(int timeout_ms) { timeout_ms_ = timeout_ms; }
   // Why the last call failed.
@@ -107,6 +112,7 @@ class SdoClient {
   // The object whose initiate response (or abort) was taken last; reset by a timeout.
   std::optional<protocol::SdoAddress> answered_;
   std::uint64_t stale_answers_ = 0;
+  std::function<void()> pacer_;
 };
 
 // Waits up to timeout_ms for a heartbeat; the first node heard (or `node` when given and

@@ -128,7 +128,10 @@ class CalibrateBatchTest(unittest.TestCase):
         # 10 ms samples) came at 50 Hz.
         plan = batch["options"]["bus_plan"]
         self.assertEqual((plan["raw_divider"], plan["tilt_accel_paused"]), (2, True), plan)
-        self.assertAlmostEqual(plan["load_percent"], 26.992, places=3)
+        # The busiest second, by hand (gateway/bus_plan.hpp): a unit's Raw 50 * 135 bit +
+        # heartbeat 65 + SDO (2 keep-alive + 20 of its face end) * 135 = 9785 bit/s; four units
+        # 39140 of 125000 = 31.312 % (divider 1 would be 4 * 16535 = 52.9 %, over the 40 %).
+        self.assertAlmostEqual(plan["load_percent"], 31.312, places=3)
         for n in (21, 22):
             self.assertEqual(units[n]["result"]["bus"]["raw_divider"], 2)
             log = os.path.join(out, f"node-{n}", "capture.log")

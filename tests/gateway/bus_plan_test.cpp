@@ -2,7 +2,8 @@
 // from ISO 11898-1 frame lengths with worst-case stuffing (Davis et al. 2007, eq. 1):
 //   8-byte standard frame: 8*8 + 47 + floor((34 + 64 - 1) / 4) = 111 + 24 = 135 bits
 //   1-byte standard frame: 8 + 47 + floor((34 + 8 - 1) / 4)    = 55 + 10  = 65 bits
-// SDO per unit: 2 keep-alive frames/s + 20 frames per face over the capture seconds.
+// SDO per unit in the busiest second: 2 keep-alive frames + 20 per face end, every unit's face
+// end in it (ceil(1 / capture_s) of them); the mean: 2 + 20 / capture_s.
 #include "gateway/bus_plan.hpp"
 
 #include <gtest/gtest.h>
@@ -19,47 +20,73 @@ BusPlanInput input(int units, double capture_s, double bit_rate_bps = 250'000) {
 }
 
 TEST(BusPlan, SixteenUnitsAt250kNeedEverySecondSampleWithTiltAndAccelPaused) {
-  // Divider 1: Raw 100 * 135 + heartbeat 65 + SDO (2 + 20/2) * 135 = 15185 bit/s a unit,
-  // 16 units 242960 bit/s = 97.2 % of 250 kbit/s: over 70 %.
+  // Divider 1: Raw 100 * 135 + heartbeat 65 + SDO (2 + 20) * 135 = 16535 bit/s a unit in the
+  // busiest second, 16 units 264560 bit/s = 105.824 % of 250 kbit/s: over 70 %.
   const auto over = bus_of(input(16, 2), 1, true);
-  EXPECT_DOUBLE_EQ(over.bits_per_s, 242960);
-  EXPECT_NEAR(over.load_percent, 97.184, 1e-9);
+  EXPECT_DOUBLE_EQ(over.bits_per_s, 264560);
+  EXPECT_NEAR(over.load_percent, 105.824, 1e-9);
   EXPECT_FALSE(over.fits);
-  // Divider 2: Raw 50 * 135 = 6750, + 65 + 1620 = 8435 a unit, 134960 bit/s = 53.984 %.
+  // Divider 2: Raw 50 * 135 = 6750, + 65 + 2970 = 9785 a unit, 156560 bit/s = 62.624 %; the
+  // mean over a 2 s face: SDO (2 + 10) * 135 = 1620, 8435 a unit, 134960 bit/s = 53.984 %.
   const auto plan = plan_bus(input(16, 2));
   EXPECT_EQ(plan.raw_divider, 2);
   EXPECT_TRUE(plan.quiet);
   EXPECT_DOUBLE_EQ(plan.raw_hz, 50);
-  EXPECT_DOUBLE_EQ(plan.bits_per_s, 134960);
-  EXPECT_NEAR(plan.load_percent, 53.984, 1e-9);
-  EXPECT_DOUBLE_EQ(plan.frames_per_s, 16 * (50 + 1 + 12));
+  EXPECT_DOUBLE_EQ(plan.bits_per_s, 156560);
+  EXPECT_NEAR(plan.load_percent, 62.624, 1e-9);
+  EXPECT_NEAR(plan.mean_load_percent, 53.984, 1e-9);
+  EXPECT_DOUBLE_EQ(plan.stream_bits_per_s, 16 * 6815);
+  EXPECT_DOUBLE_EQ(plan.frames_per_s, 16 * (50 + 1 + 22));
   EXPECT_TRUE(plan.fits);
 }
 
 TEST(BusPlan, OneUnitKeepsEverythingAndEverySample) {
-  // Raw 13500 + Tilt 100 * 135 + Accel 10 * 135 + heartbeat 65 + SDO (2 + 4) * 135 = 29225.
+  // Raw 13500 + Tilt 100 * 135 + Accel 10 * 135 + heartbeat 65 = 28415, + SDO (2 + 20) * 135
+  // = 31385 in the busiest second (12.554 %); the mean over 5 s faces (2 + 4) * 135: 29225.
   const auto plan = plan_bus(input(1, 5));
   EXPECT_EQ(plan.raw_divider, 1);
   EXPECT_FALSE(plan.quiet);
-  EXPECT_DOUBLE_EQ(plan.bits_per_s, 29225);
-  EXPECT_NEAR(plan.load_percent, 11.69, 1e-9);
+  EXPECT_DOUBLE_EQ(plan.bits_per_s, 31385);
+  EXPECT_NEAR(plan.load_percent, 12.554, 1e-9);
+  EXPECT_NEAR(plan.mean_load_percent, 11.69, 1e-9);
 }
 
 TEST(BusPlan, FourUnitsAndA500kBusNeedNoDivider) {
-  // Quiet, divider 1, 5 s faces: 13500 + 65 + 810 = 14375 a unit.
+  // Quiet, divider 1: 13500 + 65 + 2970 = 16535 a unit.
   EXPECT_EQ(plan_bus(input(4, 5)).raw_divider, 1);
-  EXPECT_NEAR(plan_bus(input(4, 5)).load_percent, 4 * 14375 / 2500.0, 1e-9);  // 23 %
+  EXPECT_NEAR(plan_bus(input(4, 5)).load_percent, 4 * 16535 / 2500.0, 1e-9);  // 26.456 %
   const auto fast = plan_bus(input(16, 5, 500'000));
   EXPECT_EQ(fast.raw_divider, 1);
-  EXPECT_NEAR(fast.load_percent, 46.0, 1e-9);  // 230000 of 500000
+  EXPECT_NEAR(fast.load_percent, 52.912, 1e-9);  // 264560 of 500000
 }
 
-TEST(BusPlan, ThirtyTwoUnitsNeedEveryThirdSample) {
-  // Divider 2: (6750 + 875) * 32 = 244000 = 97.6 %; divider 3: (4500 + 875) * 32 = 172000 = 68.8 %.
-  EXPECT_FALSE(bus_of(input(32, 5), 2, true).fits);
+TEST(BusPlan, ThirtyTwoUnitsNeedEverySixthSample) {
+  // Divider 5: Raw 20 * 135 = 2700, (2700 + 65 + 2970) * 32 = 183520 = 73.408 %; divider 6:
+  // Raw 16.67 * 135 = 2250, (2250 + 3035) * 32 = 169120 = 67.648 %.
+  EXPECT_FALSE(bus_of(input(32, 5), 5, true).fits);
+  EXPECT_NEAR(bus_of(input(32, 5), 5, true).load_percent, 73.408, 1e-9);
   const auto plan = plan_bus(input(32, 5));
-  EXPECT_EQ(plan.raw_divider, 3);
-  EXPECT_NEAR(plan.load_percent, 68.8, 1e-9);
+  EXPECT_EQ(plan.raw_divider, 6);
+  EXPECT_NEAR(plan.load_percent, 67.648, 1e-9);
+}
+
+TEST(BusPlan, FacesShorterThanASecondPutSeveralFaceEndsInTheBusiestSecond) {
+  // 0.4 s faces: ceil(2.5) = 3 face ends, SDO 2 + 60 = 62 frames = 8370 bit; the mean 2 + 50 =
+  // 52 frames = 7020 bit. One unit quiet at divider 1: 13500 + 65 + 8370 = 21935 (8.774 %),
+  // mean 20585 (8.234 %).
+  const auto one = bus_of(input(1, 0.4), 1, true);
+  EXPECT_DOUBLE_EQ(one.bits_per_s, 21935);
+  EXPECT_NEAR(one.load_percent, 8.774, 1e-9);
+  EXPECT_NEAR(one.mean_load_percent, 8.234, 1e-9);
+}
+
+TEST(BusPlan, AUnitsStreamsAreRawTiltAccelAndHeartbeat) {
+  BusPlanInput in;
+  // Raw 50 * 135 + Accel 10 * 135 + heartbeat 65 = 8165; with Tilt 100 * 135 more: 21665.
+  EXPECT_DOUBLE_EQ(unit_stream_bits_per_s(in, 2, false, true), 8165);
+  EXPECT_DOUBLE_EQ(unit_stream_bits_per_s(in, 2, true, true), 21665);
+  // After a batch unit's capture: Raw once a second (divider 100), Tilt and Accel off: 200.
+  EXPECT_DOUBLE_EQ(unit_stream_bits_per_s(in, 100, false, false), 200);
 }
 
 TEST(BusPlan, ABusThatCannotCarryTheBatchSaysSo) {

@@ -5,10 +5,11 @@ and every unit's calibrated error at 20 random orientations.
 Run (from the repository root, after a build; vcan through the project's VM):
   scripts/with-vcan /usr/bin/python3 bench/batch_bench.py [--units 1,4,16] [--seconds S]
       [--orientations N] [--quick]
-Per batch size: N inclino-device processes (nodes 10.., one secret), `candump -L vcan0` for the
-whole batch, `inclino-gateway calibrate --nodes 10-.. --rig sim --seconds S --bitrate 250000
---sdo-timeout-ms 5000` (sixteen emulated devices starting their sessions at once answered the
-seed read after more than the default 1 s in the TCG guest)
+Per batch size: N inclino-device processes (nodes 10.., one secret), then twice
+`inclino-gateway calibrate --nodes 10-.. --rig sim --seconds S --bitrate 250000
+--sdo-timeout-ms 5000`: first alone (the wall time and where it goes), then with
+`candump -L vcan0` capturing the bus (its load; candump's CPU in the guest grows with the frame
+rate, so it would slow the larger batches' emulated devices more)
 (the bus plan of gateway/bus_plan.hpp: Tilt and Accel paused, Raw every n-th sample's mean).
 The bus load comes from that capture through `inclino-gateway decode --stats` (worst-case
 stuffing, 250 kbit/s): the mean over the batch and the busiest second while every unit was in its
@@ -188,6 +189,59 @@ def print_steps(results):
         print(f"{'  ' + k:<28}{cells}")
 
 
+def cpu_s(pid):
+    """CPU seconds (user + system) process `pid` has used so far (/proc/PID/stat fields 14, 15)."""
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def calibrate(devs, n, name, capture):
+    """One `calibrate --nodes` of devs (exits on failure): (CompletedProcess, wall s, guest CPU
+    s by process, launch and exit times, the candump log's path when `capture`)."""
+    if args.keep:
+        out = os.path.join(args.keep, name)
+        os.makedirs(out, exist_ok=True)
+    else:
+        out = tempfile.mkdtemp(prefix=f"inclino-{name}-")
+    dump_path = os.path.join(out, "bus.log")
+    dump = None
+    with open(dump_path, "wb") as dump_file:
+        if capture:
+            dump = subprocess.Popen(["candump", "-L", "vcan0"], stdout=dump_file)
+        gateway_children_before = sum(os.times()[2:4])
+        devices_before = sum(cpu_s(d.proc.pid) for d in devs)
+        dump_before = cpu_s(dump.pid) if dump else 0.0
+        t0 = time.monotonic()
+        launched_s = time.time()
+        gw = subprocess.Popen([gateway, "calibrate", "--can", "vcan0", "--nodes",
+                               f"10-{9 + n}", "--secret-file", devs[0].secret_file, "--rig",
+                               "sim", "--seconds", args.seconds, "--bitrate", "250000",
+                               "--out", out, "--json", "--sdo-timeout-ms", "5000"],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        stdout, stderr = gw.communicate()
+        wall = time.monotonic() - t0
+        exited_s = time.time()
+        # The guest's CPU over the batch, by process: the gateway's from its rusage.
+        cpu = {"devices": sum(cpu_s(d.proc.pid) for d in devs) - devices_before,
+               "candump": cpu_s(dump.pid) - dump_before if dump else 0.0,
+               "gateway": sum(os.times()[2:4]) - gateway_children_before}
+        if dump:
+            dump.terminate()
+            dump.wait(timeout=10)
+    with open(os.path.join(out, "calibrate.stderr"), "w") as f:
+        f.write(stderr)
+    if gw.returncode != 0:
+        try:
+            why = {u["node"]: (u["failed_step"], u["error"])
+                   for u in json.loads(stdout)["units"] if not u["ok"]}
+        except (ValueError, KeyError):
+            why = stderr[-3000:]
+        sys.exit(f"batch of {n} failed ({gw.returncode}): {why}")
+    p = subprocess.CompletedProcess(gw.args, gw.returncode, stdout, stderr)
+    return p, wall, cpu, launched_s, exited_s, dump_path if capture else None
+
+
 def run_batch(n):
     secret = os.urandom(32)
     bus_ = lib.bus("vcan0")
@@ -199,43 +253,22 @@ def run_batch(n):
             d.secret = secret
             d.start(bus_)
             devs.append(d)
-        if args.keep:
-            out = os.path.join(args.keep, f"batch-{n}")
-            os.makedirs(out, exist_ok=True)
-        else:
-            out = tempfile.mkdtemp(prefix=f"inclino-batch{n}-")
-        dump_path = os.path.join(out, "bus.log")
-        with open(dump_path, "wb") as dump_file:
-            dump = subprocess.Popen(["candump", "-L", "vcan0"], stdout=dump_file)
-            t0 = time.monotonic()
-            launched_s = time.time()
-            p = subprocess.run([gateway, "calibrate", "--can", "vcan0", "--nodes",
-                                f"10-{9 + n}", "--secret-file", devs[0].secret_file, "--rig",
-                                "sim", "--seconds", args.seconds, "--bitrate", "250000", "--out",
-                                out, "--json", "--sdo-timeout-ms", "5000"],
-                               capture_output=True, text=True)
-            wall = time.monotonic() - t0
-            exited_s = time.time()
-            with open(os.path.join(out, "calibrate.stderr"), "w") as f:
-                f.write(p.stderr)
-            dump.terminate()
-            dump.wait(timeout=10)
-        if p.returncode != 0:
-            try:
-                why = {u["node"]: (u["failed_step"], u["error"])
-                       for u in json.loads(p.stdout)["units"] if not u["ok"]}
-            except (ValueError, KeyError):
-                why = p.stderr[-3000:]
-            sys.exit(f"batch of {n} failed ({p.returncode}): {why}")
+        # Run 1, the timing: nothing else in the guest. Run 2, the same batch again with
+        # candump capturing the bus for its load: candump takes a CPU share of the two vCPUs
+        # that grows with the frame rate (see the CPU lines), which would slow the emulated
+        # devices and the gateway of the larger batches more than the smaller ones.
+        p, wall, cpu, launched_s, exited_s, _ = calibrate(devs, n, f"batch-{n}", False)
+        p2, wall2, cpu2, _, _, dump_path = calibrate(devs, n, f"batch-{n}-captured", True)
         batch = json.loads(p.stdout)
         lost = sum(u["result"]["capture"]["raw_lost"] + u["result"]["capture"]["raw_corrupt"]
-                   for u in batch["units"])
+                   for b in (batch, json.loads(p2.stdout)) for u in b["units"])
         mean_load, busiest, busiest_no_rig, busiest_kinds = load_of(dump_path,
                                                                     [d.node for d in devs])
         errors = tilt_error(bus_, devs, lib.random_orientations(args.orientations, 60, seed=7))
         return {"units": n, "wall_s": wall, "plan": batch["options"]["bus_plan"], "lost": lost,
                 "mean_load": mean_load, "busiest_load": busiest,
-                "busiest_no_rig": busiest_no_rig, "busiest_kinds": busiest_kinds,
+                "busiest_no_rig": busiest_no_rig, "busiest_kinds": busiest_kinds, "cpu": cpu,
+                "wall_captured_s": wall2, "cpu_captured": cpu2,
                 "errors": errors,
                 "durations": [u["result"]["duration_s"] for u in batch["units"]],
                 "steps": [unit_steps(u["result"]) for u in batch["units"]],
@@ -261,18 +294,26 @@ def run_batch(n):
 results = [run_batch(n) for n in sizes]
 print(f"calibrate --nodes, --rig sim --seconds {args.seconds} --bitrate 250000, default "
       f"--verify; {os.uname().release} (under scripts/with-vcan: QEMU TCG)")
-print(f"{'units':>5} {'wall s':>7} {'vs 1':>6} {'divider':>7} {'plan %':>7} {'mean %':>7} "
+print(f"{'units':>5} {'wall s':>7} {'vs 1':>6} {'captured':>8} {'divider':>7} {'plan %':>7} {'mean %':>7} "
       f"{'busiest s %':>11} {'w/o rig %':>9} {'lost':>5} {'error max deg':>13} {'median':>7} "
       f"{'cert p95+':>9} {'err/own p95+':>12}")
 one = results[0]["wall_s"]
 for r in results:
     e = list(r["errors"].values())
     print(f"{r['units']:5d} {r['wall_s']:7.1f} {r['wall_s'] / one:6.2f} "
+          f"{r['wall_captured_s']:8.1f} "
           f"{r['plan']['raw_divider']:7d} {r['plan']['load_percent']:7.1f} {r['mean_load']:7.1f} "
           f"{r['busiest_load']:11.1f} {r['busiest_no_rig']:9.1f} {r['lost']:5d} {max(e):13.4f} "
           f"{statistics.median(e):7.4f} "
           f"{r['p95_high']:9.4f} {r['vs_own_cert']:12.2f}")
 print_steps(results)
+for r in results:
+    for what, c, w in (("", r["cpu"], r["wall_s"]),
+                       (" (captured)", r["cpu_captured"], r["wall_captured_s"])):
+        print(f"guest CPU during the batch of {r['units']}{what}: devices {c['devices']:.1f} s, "
+              f"gateway {c['gateway']:.1f} s, candump {c['candump']:.1f} s = "
+              f"{100 * sum(c.values()) / (os.cpu_count() * w):.0f} % of {os.cpu_count()} vCPUs "
+              f"x {w:.1f} s")
 for r in results:
     kinds = ", ".join(f"{k} {v}" for k, v in sorted(r["busiest_kinds"].items(),
                                                      key=lambda kv: -kv[1]))
@@ -286,7 +327,9 @@ for r in results:
         f"Raw every {r['plan']['raw_divider']}. sample; busiest second in session "
         f"{r['busiest_load']:.1f} % "
         f"of 250 kbit/s ({r['busiest_no_rig']:.1f} % without the sim rig's SDO; plan "
-        f"{r['plan']['load_percent']:.1f} %); {r['lost']} Raw frames lost")
+        f"{r['plan']['load_percent']:.1f} %); {r['lost']} Raw frames lost; "
+        f"{r['wall_captured_s']:.1f} s ({r['wall_captured_s'] / results[0]['wall_captured_s']:.2f}"
+        f"x) with candump capturing")
     row(f"batch of {r['units']}: calibrated error at {args.orientations} orientations, worst unit",
         max(e), "deg", "the units' largest certificate p95 (upper bound)", r["p95_high"],
         max(e) / r["p95_high"] if r["p95_high"] else None, "", None,

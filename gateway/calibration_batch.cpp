@@ -27,16 +27,17 @@ BatchLink::BatchLink(const std::vector<int>& nodes, bool tty, double limit_bits_
 }
 
 std::int64_t BatchLink::pace() {
-  const auto start_ms = calibrate_mono_ms();
+  std::int64_t waited_ms = 0;
   for (;;) {
     std::int64_t wait_ms = 0;
     {
       std::lock_guard lock(budget_mutex_);
       wait_ms = budget_.admit(2, calibrate_mono_ms());  // the request and its answer
     }
-    if (wait_ms == 0) return calibrate_mono_ms() - start_ms;
+    if (wait_ms == 0) return waited_ms;
     // A rate limit, not a synchronisation: the budget says when there is room again.
     std::this_thread::sleep_for(std::chrono::milliseconds(wait_ms));
+    waited_ms += wait_ms;
   }
 }
 

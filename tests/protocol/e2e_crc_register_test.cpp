@@ -14,23 +14,13 @@
 #include "protocol/e2e.hpp"
 #include "protocol/frames.hpp"
 #include "protocol/scaling.hpp"
+#include "tests/protocol/crc8_reference.hpp"
 
 namespace {
 
 using namespace inclino::protocol;
 
-std::uint8_t reference_crc8(const std::vector<std::uint8_t>& bytes) {
-  unsigned reg = 0xFF;
-  for (const std::uint8_t byte : bytes) {
-    for (int bit = 7; bit >= 0; --bit) {
-      const unsigned in = (byte >> bit) & 1u;
-      const unsigned top = (reg >> 7) & 1u;
-      reg = (reg << 1) & 0xFFu;
-      if ((top ^ in) != 0) reg ^= 0x1Du;
-    }
-  }
-  return static_cast<std::uint8_t>(reg ^ 0xFFu);
-}
+using inclino::protocol::test::reference_crc8;
 
 std::uint8_t reference_e2e(std::uint32_t id, const std::array<std::uint8_t, 7>& data) {
   std::vector<std::uint8_t> bytes{static_cast<std::uint8_t>(id & 0xFF),

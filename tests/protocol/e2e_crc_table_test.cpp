@@ -10,21 +10,11 @@
 #include <vector>
 
 #include "protocol/e2e.hpp"
+#include "tests/protocol/crc8_reference.hpp"
 
 namespace {
 
-std::uint8_t reference_crc8(const std::vector<std::uint8_t>& bytes) {
-  unsigned reg = 0xFF;
-  for (const std::uint8_t byte : bytes) {
-    for (int bit = 7; bit >= 0; --bit) {
-      const unsigned in = (byte >> bit) & 1u;
-      const unsigned top = (reg >> 7) & 1u;
-      reg = (reg << 1) & 0xFFu;
-      if ((top ^ in) != 0) reg ^= 0x1Du;
-    }
-  }
-  return static_cast<std::uint8_t>(reg ^ 0xFFu);
-}
+using inclino::protocol::test::reference_crc8;
 
 TEST(ProtoCrc8Table, CheckValueOf123456789Is0x4B) {
   constexpr std::string_view kCheck = "123456789";

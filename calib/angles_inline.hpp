@@ -82,7 +82,7 @@ inline bool check_reading_angles(const Eigen::Vector3d& a, double free_fall_g2, 
 inline lanes::V2 norm2x2(lanes::V2 u, lanes::V2 v) {
   using namespace lanes;
   const V2 s = u * u + v * v;
-  if (all((s > constant<1e-300>()) & (s < constant<1e300>()))) [[likely]]
+  if (all((s > constant<bits(1e-300)>()) & (s < constant<bits(1e300)>()))) [[likely]]
     return sqrt(s);
   return make(norm2(lane0(u), lane0(v)), norm2(lane1(u), lane1(v)));
 }
@@ -90,7 +90,7 @@ inline lanes::V2 norm2x2(lanes::V2 u, lanes::V2 v) {
 // wrap180(deg) + 0.0 of two lanes (+0 for -0), lane by lane.
 inline lanes::V2 wrap180x2(lanes::V2 deg) {
   using namespace lanes;
-  if (!all((deg > constant<-180.0>()) & (deg <= constant<180.0>()))) [[unlikely]]
+  if (!all((deg > constant<bits(-180.0)>()) & (deg <= constant<bits(180.0)>()))) [[unlikely]]
     deg = make(wrap180(lane0(deg)), wrap180(lane1(deg)));
   return deg + splat(0.0);
 }
@@ -115,7 +115,7 @@ INCLINO_ALWAYS_INLINE Tilt tilt_full(const Eigen::Vector3d& a, FullBranch branch
     n = n * (branch == FullBranch::pitch ? make(branch_factor(a.y(), a.z()), 1.0)
                                          : make(1.0, branch_factor(a.x(), a.z())));
   // atan2 gives -180 for (-0, negative) and -0.0 for some inputs: report 180 and +0.
-  const V2 deg = wrap180x2(fast_atan2x2(make(-a.x(), a.y()), n) * constant<kDeg>());
+  const V2 deg = wrap180x2(fast_atan2x2(make(-a.x(), a.y()), n) * constant<bits(kDeg)>());
   t.pitch_deg = lane0(deg);
   t.roll_deg = lane1(deg);
   return t;

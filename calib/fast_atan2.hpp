@@ -47,10 +47,10 @@ namespace detail {
 inline constexpr double kTanPi8 = 0.41421356237309503;  // sqrt(2) - 1
 inline constexpr double kPi = std::numbers::pi, kPi2 = kPi / 2, kPi4 = kPi / 4;
 inline constexpr double k3Pi4 = 2.356194490192345;  // the double nearest 3 pi / 4
-template <double V, class T>
+template <std::uint64_t V, class T>
 inline T c() {
   if constexpr (std::is_same_v<T, double>)
-    return V;
+    return std::bit_cast<double>(V);
   else
     return lanes::constant<V>();
 }
@@ -58,12 +58,16 @@ inline T c() {
 template <class T>
 inline T atan_q(T s) {
   const T s2 = s * s, s4 = s2 * s2, s8 = s4 * s4;
-  // c<v>(): v as a double or as both lanes (lanes::constant, a memory operand).
-  return (c<-0.3333333333333325, T>() + c<0.19999999999898055, T>() * s) +
-         s2 * (c<-0.1428571426603675, T>() + c<0.11111109632646955, T>() * s) +
-         s4 * ((c<-0.09090852431505488, T>() + c<0.07691052888381247, T>() * s) +
-               s2 * (c<-0.06649589720185561, T>() + c<0.05736185185327642, T>() * s)) +
-         s8 * (c<-0.04482850449708469, T>() + c<0.022743902656055522, T>() * s);
+  // c<bits(v)>(): v as a double or as both lanes (lanes::constant, a memory operand).
+  return (c<lanes::bits(-0.3333333333333325), T>() + c<lanes::bits(0.19999999999898055), T>() * s) +
+         s2 * (c<lanes::bits(-0.1428571426603675), T>() +
+               c<lanes::bits(0.11111109632646955), T>() * s) +
+         s4 * ((c<lanes::bits(-0.09090852431505488), T>() +
+                c<lanes::bits(0.07691052888381247), T>() * s) +
+               s2 * (c<lanes::bits(-0.06649589720185561), T>() +
+                     c<lanes::bits(0.05736185185327642), T>() * s)) +
+         s8 * (c<lanes::bits(-0.04482850449708469), T>() +
+               c<lanes::bits(0.022743902656055522), T>() * s);
 }
 }  // namespace detail
 
@@ -104,16 +108,16 @@ INCLINO_ALWAYS_INLINE lanes::V2 fast_atan2x2(lanes::V2 y, lanes::V2 x) {
   const V2 ax = abs(x), ay = abs(y);
   const M2 swap = ay > ax;
   const V2 lo = min(ax, ay), hi = max(ay, ax);
-  if (!all((lo > splat(0.0)) & (hi <= constant<0x1p1000>()))) [[unlikely]]
+  if (!all((lo > splat(0.0)) & (hi <= constant<bits(0x1p1000)>()))) [[unlikely]]
     return make(fast_atan2(lane0(y), lane0(x)), fast_atan2(lane1(y), lane1(x)));
-  const M2 reduce = lo > constant<kTanPi8>() * hi;
+  const M2 reduce = lo > constant<bits(kTanPi8)>() * hi;
   const V2 r = (lo - select_or_zero(reduce, hi)) / (hi + select_or_zero(reduce, lo));
   const V2 s = r * r;
   const V2 p = r + (r * s) * atan_q(s);
   const M2 negative_x = x < splat(0.0);
-  V2 c = select_or_zero(reduce, constant<kPi4>());
-  c = select(swap, constant<kPi2>() - c, c);
-  c = select(negative_x, constant<kPi>() - c, c);
+  V2 c = select_or_zero(reduce, constant<bits(kPi4)>());
+  c = select(swap, constant<bits(kPi2)>() - c, c);
+  c = select(negative_x, constant<bits(kPi)>() - c, c);
   return copysign(c + negate_where(swap ^ negative_x, p), y);
 }
 

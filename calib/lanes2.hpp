@@ -7,13 +7,21 @@
 //   Comparisons are ordered: false in a lane holding NaN, as the scalar operators.
 #pragma once
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
 
 namespace inclino::calib::lanes {
+
+// A double as the template argument of constant<>(): its bit pattern. Clang 14, which builds
+// the fuzz targets, takes no floating-point template arguments (GCC 12 does).
+constexpr std::uint64_t bits(double value) {
+  return std::bit_cast<std::uint64_t>(value);
+}
 
 #if defined(__SSE2__)
 
@@ -44,16 +52,16 @@ namespace constants {
 // (C, C) in memory. Not const on purpose, and never written: GCC 12 builds a vector constant it
 // can see as a scalar load and an unpack (two instructions per use); a value it cannot see is
 // loaded as the memory operand of the instruction that uses it (none).
-template <double C>
+template <std::uint64_t B>
 struct Pair {
-  alignas(16) static inline double v[2] = {C, C};
+  alignas(16) static inline double v[2] = {std::bit_cast<double>(B), std::bit_cast<double>(B)};
 };
 }  // namespace constants
 
-// splat(C) for a constant C, as a memory operand (constants::Pair).
-template <double C>
+// splat(c) for a constant c given as bits(c), as a memory operand (constants::Pair).
+template <std::uint64_t B>
 inline V2 constant() {
-  return {_mm_load_pd(constants::Pair<C>::v)};
+  return {_mm_load_pd(constants::Pair<B>::v)};
 }
 inline void store(double* p, V2 a) {
   _mm_storeu_pd(p, a.v);
@@ -81,7 +89,7 @@ inline V2 sqrt(V2 a) {
   return {_mm_sqrt_pd(a.v)};
 }
 inline V2 abs(V2 a) {
-  return {_mm_andnot_pd(constant<-0.0>().v, a.v)};
+  return {_mm_andnot_pd(constant<bits(-0.0)>().v, a.v)};
 }
 
 inline M2 operator<(V2 a, V2 b) {
@@ -132,11 +140,11 @@ inline V2 select_or_zero(M2 m, V2 a) {
 }
 // Lane by lane: m ? -a : a (the sign bit flipped, exact).
 inline V2 negate_where(M2 m, V2 a) {
-  return {_mm_xor_pd(a.v, _mm_and_pd(m.v, constant<-0.0>().v))};
+  return {_mm_xor_pd(a.v, _mm_and_pd(m.v, constant<bits(-0.0)>().v))};
 }
 // Lane by lane std::copysign(mag, sgn).
 inline V2 copysign(V2 mag, V2 sgn) {
-  const __m128d sign = constant<-0.0>().v;
+  const __m128d sign = constant<bits(-0.0)>().v;
   return {_mm_or_pd(_mm_andnot_pd(sign, mag.v), _mm_and_pd(sign, sgn.v))};
 }
 
@@ -161,9 +169,9 @@ inline V2 load(const double* p) {
 inline V2 load_aligned(const double* p) {
   return load(p);
 }
-template <double C>
+template <std::uint64_t B>
 inline V2 constant() {
-  return splat(C);
+  return splat(std::bit_cast<double>(B));
 }
 inline void store(double* p, V2 a) {
   p[0] = a.v[0], p[1] = a.v[1];

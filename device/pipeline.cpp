@@ -133,7 +133,7 @@ Outputs Pipeline::process(const RawSample& sample, std::int64_t now_us) {
   // x and y on the two lanes of calib::lanes (each lane the scalar operation, bit for bit), z
   // alone, every sum in the order of the scalar (and Eigen's) expression.
   using calib::lanes::V2, calib::lanes::load, calib::lanes::splat, calib::lanes::lane0,
-      calib::lanes::lane1, calib::lanes::make, calib::lanes::constant;
+      calib::lanes::lane1, calib::lanes::make, calib::lanes::constant, calib::lanes::bits;
   const auto pair = [](const std::array<double, 2>& p) {
     return calib::lanes::load_aligned(p.data());
   };
@@ -144,7 +144,7 @@ Outputs Pipeline::process(const RawSample& sample, std::int64_t now_us) {
     // calib::compensate (the same operations) without its per-sample active() test.
     const double dT = *sample.temperature_c - thermal_.reference_temperature_c;
     const V2 dT2 = splat(dT);
-    r_xy = (r_xy - pair(offset_xy_) * dT2) / (constant<1.0>() + pair(gain_xy_) * dT2);
+    r_xy = (r_xy - pair(offset_xy_) * dT2) / (constant<bits(1.0)>() + pair(gain_xy_) * dT2);
     r_z = (r_z - thermal_.offset_lsb_per_c(2) * dT) / (1.0 + thermal_.gain_per_c(2) * dT);
   }
   // M ([r 1] X) as [r 1] XM (fold_mount), in calib::apply's order of operations.

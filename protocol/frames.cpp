@@ -83,13 +83,14 @@ std::int16_t angle_centideg(double deg) {
 // the truncation through int32 as the cast), angle_centideg itself for both when either lane is
 // off the fast path.
 std::array<std::int16_t, 2> angle_centideg2(double deg0, double deg1) {
-  using calib::lanes::V2, calib::lanes::splat, calib::lanes::constant;
-  const V2 q = calib::lanes::make(deg0, deg1) * constant<100.0>();
-  const V2 m = calib::lanes::abs(q) + constant<0.5>();
-  if (calib::lanes::all(m < constant<17999.0>())) [[likely]] {
+  using calib::lanes::V2, calib::lanes::splat, calib::lanes::constant, calib::lanes::bits;
+  const V2 q = calib::lanes::make(deg0, deg1) * constant<bits(100.0)>();
+  const V2 m = calib::lanes::abs(q) + constant<bits(0.5)>();
+  if (calib::lanes::all(m < constant<bits(17999.0)>())) [[likely]] {
     const V2 t = calib::lanes::trunc_small(m);
     const V2 frac = m - t;  // exact
-    if (calib::lanes::all((frac > constant<1e-9>()) & (frac < constant<1.0 - 1e-9>()))) [[likely]] {
+    if (calib::lanes::all((frac > constant<bits(1e-9)>()) & (frac < constant<bits(1.0 - 1e-9)>())))
+        [[likely]] {
       const V2 v = calib::lanes::negate_where(q < splat(0.0), t);
       return {static_cast<std::int16_t>(calib::lanes::lane0(v)),
               static_cast<std::int16_t>(calib::lanes::lane1(v))};

@@ -104,6 +104,8 @@ int Calibration::fail(const std::string& step, const std::string& why, int code)
   // because of it: the exit status says interrupted.
   if (interrupted()) code = kExitInterrupted;
   end_session();
+  report_streams(false);  // also when the session never started (its streams were announced)
+  if (batch_ != nullptr) result_["bus"]["sdo_budget_wait_ms"] = budget_wait_ms_;
   say("calibrate: FAILED at step '%s': %s\n", step.c_str(), why.c_str());
   say("calibrate: the device keeps its previous parameters\n");
   result_["ok"] = false;
@@ -129,7 +131,6 @@ void Calibration::end_session() {
   session_started_ = false;
   sdo_->write(0x2200, 1, 0, 1);
   sdo_->write(0x2300, 3, 0, 1);  // relock
-  report_streams(false);
 }
 
 int Calibration::run() {

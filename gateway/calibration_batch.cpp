@@ -26,13 +26,14 @@ BatchLink::BatchLink(const std::vector<int>& nodes, bool tty, double limit_bits_
   for (const int n : nodes) lines_[n] = "waiting";
 }
 
-std::int64_t BatchLink::pace() {
+template <class Ask>
+std::int64_t BatchLink::wait_for_budget(Ask ask) {
   std::int64_t waited_ms = 0;
   for (;;) {
     std::int64_t wait_ms = 0;
     {
       std::lock_guard lock(budget_mutex_);
-      wait_ms = budget_.admit(2, calibrate_mono_ms());  // the request and its answer
+      wait_ms = ask(calibrate_mono_ms());
     }
     if (wait_ms == 0) return waited_ms;
     // A rate limit, not a synchronisation: the budget says when there is room again.
@@ -41,16 +42,14 @@ std::int64_t BatchLink::pace() {
   }
 }
 
+std::int64_t BatchLink::pace() {
+  // The request and its answer.
+  return wait_for_budget([&](std::int64_t now_ms) { return budget_.admit(2, now_ms); });
+}
+
 void BatchLink::set_streams(int node, double bits_per_s) {
-  for (;;) {
-    std::int64_t wait_ms = 0;
-    {
-      std::lock_guard lock(budget_mutex_);
-      wait_ms = budget_.set_streams(node, bits_per_s, calibrate_mono_ms());
-    }
-    if (wait_ms == 0) return;
-    std::this_thread::sleep_for(std::chrono::milliseconds(wait_ms));
-  }
+  (void)wait_for_budget(
+      [&](std::int64_t now_ms) { return budget_.set_streams(node, bits_per_s, now_ms); });
 }
 
 void BatchLink::table_turn() {

@@ -49,6 +49,10 @@ class BatchLink {
   std::mutex table_mutex_;
   std::condition_variable table_cv_;
   std::size_t running_ = 0, arrived_ = 0, turn_ = 0;
+  // Asks ask(now_ms) under the budget's lock until it answers 0 (admitted), sleeping the ms it
+  // answers otherwise; the ms slept.
+  template <class Ask>
+  std::int64_t wait_for_budget(Ask ask);
   std::mutex budget_mutex_;
   SdoBudget budget_;
   std::mutex mutex_;

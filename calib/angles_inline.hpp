@@ -95,29 +95,34 @@ inline lanes::V2 wrap180x2(lanes::V2 deg) {
   return deg + splat(0.0);
 }
 
-// compute_tilt_full. Pitch in lane 0, roll in lane 1: atan2((-Ax1, Ay1), (n_p k_p, n_r k_r)) with
-// n_p = norm2(Ay1, Az1), n_r = norm2(Ax1, Az1) and the branch factor k on the branch's lane (1,
-// and no product, while upright: n * 1 is n).
-// kAnglesOnly: check_reading_angles with free_fall_g2 instead of check_reading with limits.
-template <bool kAnglesOnly = false>
-INCLINO_ALWAYS_INLINE Tilt tilt_full(const Eigen::Vector3d& a, FullBranch branch,
-                                     const AngleLimits& limits, double free_fall_g2 = 0.0) {
+// The angles of compute_tilt_full for a reading that passed the check: pitch in lane 0, roll in
+// lane 1: atan2((-Ax1, Ay1), (n_p k_p, n_r k_r)) with n_p = norm2(Ay1, Az1), n_r = norm2(Ax1, Az1)
+// and the branch factor k on the branch's lane (1, and no product, while upright: n * 1 is n).
+INCLINO_ALWAYS_INLINE lanes::V2 full_angles(const Eigen::Vector3d& a, FullBranch branch) {
   using namespace lanes;
-  Tilt t;
-  if constexpr (kAnglesOnly) {
-    if (!check_reading_angles(a, free_fall_g2, t)) return t;
-  } else {
-    if (!check_reading(a, limits, t)) return t;
-  }
   const V2 az = splat(a.z());
   V2 n = norm2x2(make(a.y(), a.x()), az);
   if (a.z() < 0.0) [[unlikely]]
     n = n * (branch == FullBranch::pitch ? make(branch_factor(a.y(), a.z()), 1.0)
                                          : make(1.0, branch_factor(a.x(), a.z())));
   // atan2 gives -180 for (-0, negative) and -0.0 for some inputs: report 180 and +0.
-  const V2 deg = wrap180x2(fast_atan2x2(make(-a.x(), a.y()), n) * constant<bits(kDeg)>());
-  t.pitch_deg = lane0(deg);
-  t.roll_deg = lane1(deg);
+  return wrap180x2(fast_atan2x2(make(-a.x(), a.y()), n) * constant<bits(kDeg)>());
+}
+
+// compute_tilt_full: the check, then full_angles.
+// kAnglesOnly: check_reading_angles with free_fall_g2 instead of check_reading with limits.
+template <bool kAnglesOnly = false>
+INCLINO_ALWAYS_INLINE Tilt tilt_full(const Eigen::Vector3d& a, FullBranch branch,
+                                     const AngleLimits& limits, double free_fall_g2 = 0.0) {
+  Tilt t;
+  if constexpr (kAnglesOnly) {
+    if (!check_reading_angles(a, free_fall_g2, t)) return t;
+  } else {
+    if (!check_reading(a, limits, t)) return t;
+  }
+  const lanes::V2 deg = full_angles(a, branch);
+  t.pitch_deg = lanes::lane0(deg);
+  t.roll_deg = lanes::lane1(deg);
   return t;
 }
 
@@ -155,6 +160,18 @@ class FullModeAngles {
   INCLINO_ALWAYS_INLINE Tilt update(const Eigen::Vector3d& a) {
     detail::choose_branch(a, primed_, branch_);
     return detail::tilt_full<true>(a, branch_, AngleLimits{}, free_fall_g2_);
+  }
+  // update() with the angles as (pitch, roll) lanes in `deg` instead of the Tilt's pitch_deg and
+  // roll_deg (which stay 0): the same values, (+0, +0) when not valid.
+  INCLINO_ALWAYS_INLINE Tilt update(const Eigen::Vector3d& a, lanes::V2& deg) {
+    detail::choose_branch(a, primed_, branch_);
+    Tilt t;
+    if (!detail::check_reading_angles(a, free_fall_g2_, t)) {
+      deg = lanes::splat(0.0);
+      return t;
+    }
+    deg = detail::full_angles(a, branch_);
+    return t;
   }
   FullBranch branch() const { return branch_; }
   // Forgets the branch (as FullModeTracker::reset), keeps the limits.

@@ -66,6 +66,11 @@ inline V2 constant() {
 inline void store(double* p, V2 a) {
   _mm_storeu_pd(p, a.v);
 }
+// *p0 = lane 0, *p1 = lane 1 (two scalar stores, no shuffle).
+inline void store_lanes(double* p0, double* p1, V2 a) {
+  _mm_storel_pd(p0, a.v);
+  _mm_storeh_pd(p1, a.v);
+}
 inline double lane0(V2 a) {
   return _mm_cvtsd_f64(a.v);
 }
@@ -117,6 +122,10 @@ inline M2 operator^(M2 a, M2 b) {
 inline bool all(M2 m) {
   return _mm_movemask_pd(m.v) == 3;
 }
+// The condition as two bits: bit i set when it holds in lane i.
+inline unsigned mask_bits(M2 m) {
+  return static_cast<unsigned>(_mm_movemask_pd(m.v));
+}
 
 // Lane by lane: m ? a : b.
 inline V2 select(M2 m, V2 a, V2 b) {
@@ -133,6 +142,13 @@ inline V2 max(V2 a, V2 b) {
 // Lane by lane std::trunc for |a| < 2^31 (through int32, as static_cast<std::int32_t>).
 inline V2 trunc_small(V2 a) {
   return {_mm_cvtepi32_pd(_mm_cvttpd_epi32(a.v))};
+}
+// Lane by lane static_cast<std::int32_t>(a) (truncation) for |a| < 2^15, as two int16 in one
+// word: lane 0 in bits 0..15, lane 1 in bits 16..31 (cvttpd2dq, packssdw: no lane leaves the
+// vector registers).
+inline std::uint32_t trunc_int16x2(V2 a) {
+  const __m128i i = _mm_cvttpd_epi32(a.v);
+  return static_cast<std::uint32_t>(_mm_cvtsi128_si32(_mm_packs_epi32(i, i)));
 }
 // Lane by lane: m ? a : +0.
 inline V2 select_or_zero(M2 m, V2 a) {
@@ -176,6 +192,9 @@ inline V2 constant() {
 inline void store(double* p, V2 a) {
   p[0] = a.v[0], p[1] = a.v[1];
 }
+inline void store_lanes(double* p0, double* p1, V2 a) {
+  *p0 = a.v[0], *p1 = a.v[1];
+}
 inline double lane0(V2 a) {
   return a.v[0];
 }
@@ -208,11 +227,19 @@ inline V2 abs(V2 a) {
 inline bool all(M2 m) {
   return m.v[0] && m.v[1];
 }
+inline unsigned mask_bits(M2 m) {
+  return (m.v[0] ? 1u : 0u) | (m.v[1] ? 2u : 0u);
+}
 inline V2 select(M2 m, V2 a, V2 b) {
   return {{m.v[0] ? a.v[0] : b.v[0], m.v[1] ? a.v[1] : b.v[1]}};
 }
 inline V2 select_or_zero(M2 m, V2 a) {
   return select(m, a, splat(0.0));
+}
+inline std::uint32_t trunc_int16x2(V2 a) {
+  return static_cast<std::uint16_t>(static_cast<std::int32_t>(a.v[0])) |
+         static_cast<std::uint32_t>(static_cast<std::uint16_t>(static_cast<std::int32_t>(a.v[1])))
+             << 16;
 }
 inline V2 min(V2 a, V2 b) {
   return {{a.v[0] < b.v[0] ? a.v[0] : b.v[0], a.v[1] < b.v[1] ? a.v[1] : b.v[1]}};

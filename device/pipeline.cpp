@@ -106,14 +106,13 @@ void Pipeline::configure(const DeviceConfig& config) {
   if (mode != mode_) full_.reset();
   mode_ = mode;
   // CiA 410 0x6011/0x6021: bit 0 inverts, bit 1 adds the offset and the differential offset.
-  pitch_sign_ = (config.pitch_operating & 1) ? -1.0 : 1.0;
-  roll_sign_ = (config.roll_operating & 1) ? -1.0 : 1.0;
-  pitch_offset_deg_ = (config.pitch_operating & 2)
-                          ? (config.pitch_offset_cdeg + config.pitch_diff_offset_cdeg) / 100.0
-                          : 0.0;
-  roll_offset_deg_ = (config.roll_operating & 2)
-                         ? (config.roll_offset_cdeg + config.roll_diff_offset_cdeg) / 100.0
-                         : 0.0;
+  sign_xy_ = {(config.pitch_operating & 1) ? -1.0 : 1.0, (config.roll_operating & 1) ? -1.0 : 1.0};
+  offset_deg_xy_ = {(config.pitch_operating & 2)
+                        ? (config.pitch_offset_cdeg + config.pitch_diff_offset_cdeg) / 100.0
+                        : 0.0,
+                    (config.roll_operating & 2)
+                        ? (config.roll_offset_cdeg + config.roll_diff_offset_cdeg) / 100.0
+                        : 0.0};
   const std::size_t window = std::clamp<std::size_t>(config.filter_window, 1, 1000);
   if (window != window_.size()) {
     window_.assign(window, Eigen::Vector3d::Zero());
@@ -137,7 +136,6 @@ Outputs Pipeline::process(const RawSample& sample, std::int64_t now_us) {
   const auto pair = [](const std::array<double, 2>& p) {
     return calib::lanes::load_aligned(p.data());
   };
-  Outputs out;
   V2 r_xy = make(static_cast<double>(sample.ax), static_cast<double>(sample.ay));
   double r_z = static_cast<double>(sample.az);
   if (sample.temperature_c && thermal_active_) {
@@ -166,64 +164,91 @@ Outputs Pipeline::process(const RawSample& sample, std::int64_t now_us) {
       (pair(r_xy_[0]) * splat(h0) + pair(r_xy_[1]) * splat(h1)) + pair(r_xy_[2]) * splat(h_z);
   const double a_z = rotation_(2, 0) * h0 + (rotation_(2, 1) * h1 + rotation_(2, 2) * h_z);
 
-  // Moving average: subtract the sample leaving the window, add the new one.
-  double* slot = window_[window_pos_].data();
-  const V2 sum_xy = load(window_sum_.data()) + (a_xy - load(slot));
-  calib::lanes::store(window_sum_.data(), sum_xy);
-  window_sum_(2) += a_z - slot[2];
-  calib::lanes::store(slot, a_xy);
-  slot[2] = a_z;
-  if (++window_pos_ == window_size_) window_pos_ = 0;
-  window_fill_ = std::min(window_fill_ + 1, window_size_);
-  if (window_pos_ == 0) {
-    // Re-sum once per cycle so rounding never accumulates.
-    window_sum_.setZero();
-    for (std::size_t i = 0; i < window_fill_; ++i) window_sum_ += window_[i];
+  V2 g_xy;
+  double g_z;
+  if (window_size_ == 1) {
+    // One sample: the bookkeeping below would re-sum the window every sample, g = +0 + a, which is
+    // a + 0 (the same sum; -0 comes out +0, a NaN as itself). The window's state is not read again
+    // until configure() sizes it anew (and resets it).
+    g_xy = a_xy + splat(0.0);
+    g_z = a_z + 0.0;
+  } else {
+    // Moving average: subtract the sample leaving the window, add the new one.
+    double* slot = window_[window_pos_].data();
+    const V2 sum_xy = load(window_sum_.data()) + (a_xy - load(slot));
+    calib::lanes::store(window_sum_.data(), sum_xy);
+    window_sum_(2) += a_z - slot[2];
+    calib::lanes::store(slot, a_xy);
+    slot[2] = a_z;
+    if (++window_pos_ == window_size_) window_pos_ = 0;
+    window_fill_ = std::min(window_fill_ + 1, window_size_);
+    if (window_pos_ == 0) {
+      // Re-sum once per cycle so rounding never accumulates.
+      window_sum_.setZero();
+      for (std::size_t i = 0; i < window_fill_; ++i) window_sum_ += window_[i];
+    }
+    // x / 1 is x (every double, NaN included): no division while the window holds one sample.
+    g_xy = load(window_sum_.data());
+    g_z = window_sum_(2);
+    if (window_fill_ != 1) {
+      const double fill = static_cast<double>(window_fill_);
+      g_xy = g_xy / splat(fill);
+      g_z = g_z / fill;
+    }
   }
-  // x / 1 is x (every double, NaN included): no division while the window holds one sample.
-  V2 g_xy = load(window_sum_.data());
-  double g_z = window_sum_(2);
-  if (window_fill_ != 1) {
-    const double fill = static_cast<double>(window_fill_);
-    g_xy = g_xy / splat(fill);
-    g_z = g_z / fill;
-  }
-  calib::lanes::store(out.accel_g.data(), g_xy);
-  out.accel_g(2) = g_z;
   // R^T g, as Eigen's product.
   const double g0 = lane0(g_xy), g1 = lane1(g_xy);
-  calib::lanes::store(
-      out.accel_housing_g.data(),
-      (pair(rt_xy_[0]) * splat(g0) + pair(rt_xy_[1]) * splat(g1)) + pair(rt_xy_[2]) * splat(g_z));
-  out.accel_housing_g(2) = (rotation_(0, 2) * g0 + rotation_(1, 2) * g1) + rotation_(2, 2) * g_z;
+  const V2 gh_xy =
+      (pair(rt_xy_[0]) * splat(g0) + pair(rt_xy_[1]) * splat(g1)) + pair(rt_xy_[2]) * splat(g_z);
+  const double gh_z = (rotation_(0, 2) * g0 + rotation_(1, 2) * g1) + rotation_(2, 2) * g_z;
   const Eigen::Vector3d a(lane0(a_xy), lane1(a_xy), a_z);
+  const Eigen::Vector3d g(g0, g1, g_z);
 
   const double dt_s = have_last_ ? (now_us - last_us_) * 1e-6 : 0.01;
   last_us_ = now_us;
   have_last_ = true;
   stillness_.update(a, dt_s > 0 ? dt_s : 1e-6);
-  out.motion = !stillness_.still();
 
-  const calib::Tilt tilt = mode_ == calib::AngleMode::full
-                               ? full_.update(out.accel_g)
-                               : calib::compute_tilt(out.accel_g, mode_);
-  out.valid = tilt.valid;
-  out.inverted = tilt.inverted;
-  out.pitch_raw_deg = pitch_sign_ * tilt.pitch_deg;
-  out.roll_raw_deg = roll_sign_ * tilt.roll_deg;
-  if (mode_ == calib::AngleMode::horizon) {
-    out.pitch_deg = std::clamp(out.pitch_raw_deg + pitch_offset_deg_, -90.0, 90.0);
-    out.roll_deg = std::clamp(out.roll_raw_deg + roll_offset_deg_, -90.0, 90.0);
+  // The angles as (pitch, roll) lanes, from here on each lane the scalar operation.
+  V2 tilt_deg;
+  calib::Tilt tilt;
+  if (mode_ == calib::AngleMode::full) {
+    tilt = full_.update(g, tilt_deg);
   } else {
-    out.pitch_deg = wrap180(out.pitch_raw_deg + pitch_offset_deg_);
-    out.roll_deg = wrap180(out.roll_raw_deg + roll_offset_deg_);
+    const Eigen::Vector3d g_copy = g;  // g itself stays in registers
+    tilt = calib::compute_tilt(g_copy, mode_);
+    tilt_deg = make(tilt.pitch_deg, tilt.roll_deg);
   }
-  out.temperature_c = sample.temperature_c;  // none is sent as "not available", never made up
+  // The sign (a product by +-1), the offsets, then the wrap or the clamp.
+  const V2 raw = pair(sign_xy_) * tilt_deg;
+  V2 deg = raw + pair(offset_deg_xy_);
+  if (mode_ == calib::AngleMode::horizon) {
+    // std::clamp(v, -90, 90) = v < -90 ? -90 : (90 < v ? 90 : v), NaN and -0 included: maxpd's
+    // (-90 > v ? -90 : v), then minpd's (90 < t ? 90 : t).
+    deg =
+        calib::lanes::min(constant<bits(90.0)>(), calib::lanes::max(constant<bits(-90.0)>(), deg));
+  } else if (!calib::lanes::all((deg > constant<bits(-180.0)>()) &
+                                (deg <= constant<bits(180.0)>()))) [[unlikely]] {
+    deg = make(wrap180(lane0(deg)), wrap180(lane1(deg)));  // in range: wrap180 returns it as is
+  }
+  const std::uint8_t alarm_bits = tilt.valid ? alarm_.update(deg, now_us) : alarm_.bits();
 
-  out.alarm_bits = out.valid ? alarm_.update(out.pitch_deg, out.roll_deg, now_us) : alarm_.bits();
+  // Every field written after the last call: the default initialisation's stores are dead.
+  Outputs out;
+  calib::lanes::store_lanes(&out.pitch_deg, &out.roll_deg, deg);
+  calib::lanes::store_lanes(&out.pitch_raw_deg, &out.roll_raw_deg, raw);
+  calib::lanes::store(out.accel_g.data(), g_xy);
+  out.accel_g(2) = g_z;
+  calib::lanes::store(out.accel_housing_g.data(), gh_xy);
+  out.accel_housing_g(2) = gh_z;
+  out.temperature_c = sample.temperature_c;  // none is sent as "not available", never made up
+  out.alarm_bits = alarm_bits;
   // Against what was last published: an alarm cleared by a configuration change is a change.
-  out.alarm_changed = out.alarm_bits != published_alarm_bits_;
-  published_alarm_bits_ = out.alarm_bits;
+  out.alarm_changed = alarm_bits != published_alarm_bits_;
+  published_alarm_bits_ = alarm_bits;
+  out.inverted = tilt.inverted;
+  out.motion = !stillness_.still();
+  out.valid = tilt.valid;
   out.sample_counter = counter_++;
   return out;
 }

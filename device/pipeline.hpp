@@ -83,8 +83,9 @@ class Pipeline {
   calib::AngleMode mode_ = calib::AngleMode::full;
   // Full mode's branch (calib::FullModeTracker's rule, no |a| root); reset when the mode changes.
   calib::FullModeAngles full_;
-  double pitch_sign_ = 1, roll_sign_ = 1;
-  double pitch_offset_deg_ = 0, roll_offset_deg_ = 0;  // offset + differential, when scaling
+  alignas(16) std::array<double, 2> sign_xy_{1, 1};  // (pitch, roll): -1 when inverted
+  // (pitch, roll): offset + differential offset, when scaling
+  alignas(16) std::array<double, 2> offset_deg_xy_{};
   std::vector<Eigen::Vector3d> window_;
   std::size_t window_pos_ = 0, window_fill_ = 0, window_size_ = 1;
   Eigen::Vector3d window_sum_ = Eigen::Vector3d::Zero();

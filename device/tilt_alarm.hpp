@@ -3,11 +3,23 @@
 //   clear:  |angle| < limit - hysteresis    continuously for debounce_ms
 //           (the hysteresis counts at most half the limit, so the alarm can always clear)
 // A limit of 0 disables that axis (its bit stays clear).
+//
+// Per sample (issue 14) both axes are compared on two lanes (calib/lanes2.hpp) against the
+// thresholds configure() computes: wants_i = active_i ? |angle_i| < release_i : |angle_i| >=
+// raise_i, with release_i = limit_i - min(hysteresis, limit_i / 2) (the expression of before, once
+// per configuration instead of per sample) and raise_i = limit_i, or NaN for a disabled axis
+// (limit <= 0 or NaN: every comparison false, so it never wants to raise; a disabled axis is
+// never active, since configure() clears an axis whose limit changes). When neither axis wants a
+// change, both pending debounces end (the common sample); otherwise update_axes() runs the
+// debounce of each axis.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
+
+#include "calib/lanes2.hpp"
 
 namespace inclino::device {
 
@@ -24,55 +36,37 @@ class TiltAlarm {
   void configure(const AlarmLimits& limits);
   // Feeds the current angles; returns the alarm bits (bit 0 pitch, bit 1 roll). Inline: the
   // device's pipeline calls it per sample.
-  std::uint8_t update(double pitch_deg, double roll_deg, std::int64_t now_us);
-  std::uint8_t bits() const;
+  std::uint8_t update(double pitch_deg, double roll_deg, std::int64_t now_us) {
+    return update(calib::lanes::make(pitch_deg, roll_deg), now_us);
+  }
+  // update() with (pitch, roll) in lanes 0 and 1.
+  std::uint8_t update(calib::lanes::V2 deg, std::int64_t now_us);
+  std::uint8_t bits() const { return active_; }
 
  private:
-  struct Axis {
-    bool active = false;
-    bool pending = false;  // the opposite condition holds, since pending_since_us
-    std::int64_t pending_since_us = 0;
-    void update(double angle_deg, double limit_deg, double hysteresis_deg, std::int64_t debounce_us,
-                std::int64_t now_us);
-  };
+  // The debounce of each axis whose bit is set in `wants` (the others end their pending one).
+  std::uint8_t update_axes(unsigned wants, std::int64_t now_us);
+
   AlarmLimits limits_;
-  Axis pitch_, roll_;
+  alignas(16) double raise_deg_[2] = {std::numeric_limits<double>::quiet_NaN(),
+                                      std::numeric_limits<double>::quiet_NaN()};
+  alignas(16) double release_deg_[2] = {0, 0};
+  std::uint8_t active_ = 0;   // bit i: axis i (0 pitch, 1 roll) in alarm
+  std::uint8_t pending_ = 0;  // bit i: axis i wants the opposite state since pending_since_us_[i]
+  std::int64_t pending_since_us_[2] = {0, 0};
 };
 
-inline void TiltAlarm::Axis::update(double angle_deg, double limit_deg, double hysteresis_deg,
-                                    std::int64_t debounce_us, std::int64_t now_us) {
-  if (limit_deg <= 0) {
-    *this = Axis{};
-    return;
+inline std::uint8_t TiltAlarm::update(calib::lanes::V2 deg, std::int64_t now_us) {
+  using namespace calib::lanes;
+  const V2 magnitude = abs(deg);
+  const unsigned below = mask_bits(magnitude < load_aligned(release_deg_));
+  const unsigned above = mask_bits(magnitude >= load_aligned(raise_deg_));
+  const unsigned wants = (active_ & below) | (~active_ & above);
+  if (wants == 0) [[likely]] {
+    pending_ = 0;
+    return active_;
   }
-  const double magnitude = std::fabs(angle_deg);
-  // A hysteresis as large as the limit would latch the alarm for ever: at most half the limit.
-  const double release_deg = limit_deg - std::min(hysteresis_deg, limit_deg / 2);
-  const bool wants_change = active ? magnitude < release_deg : magnitude >= limit_deg;
-  if (!wants_change) {
-    pending = false;
-    return;
-  }
-  if (!pending) {
-    pending = true;
-    pending_since_us = now_us;
-  }
-  if (now_us - pending_since_us >= debounce_us) {
-    active = !active;
-    pending = false;
-  }
-}
-
-inline std::uint8_t TiltAlarm::update(double pitch_deg, double roll_deg, std::int64_t now_us) {
-  pitch_.update(pitch_deg, limits_.pitch_limit_deg, limits_.hysteresis_deg, limits_.debounce_us,
-                now_us);
-  roll_.update(roll_deg, limits_.roll_limit_deg, limits_.hysteresis_deg, limits_.debounce_us,
-               now_us);
-  return bits();
-}
-
-inline std::uint8_t TiltAlarm::bits() const {
-  return static_cast<std::uint8_t>((pitch_.active ? 1u : 0u) | (roll_.active ? 2u : 0u));
+  return update_axes(wants, now_us);
 }
 
 }  // namespace inclino::device

@@ -52,6 +52,8 @@ Status check_e2e(const CanFrame& f) {
   return Ok{};
 }
 
+}  // namespace
+
 // angle_to_centideg (protocol/scaling.hpp), the same value for every double, faster:
 //   scaled = deg / 0.01 (rounded), the value sign(scaled) floor(|scaled| + 0.5) saturated to
 //   +-18000. |scaled| + 0.5 lies in [0.5, 18000.5) unsaturated, where floor is truncation.
@@ -62,7 +64,7 @@ Status check_e2e(const CanFrame& f) {
 //   from an integer (and below 17999), both truncate to the same integer; otherwise (a few in 1e9
 //   of all angles, and NaN, saturation) the division itself. tests/protocol/angle_encode_test.cpp
 //   compares with angle_to_centideg around every rounding boundary.
-std::int16_t angle_centideg(double deg) {
+std::int16_t detail::angle_centideg(double deg) {
   const double q = deg * 100.0;
   const double m = std::fabs(q) + 0.5;
   if (m < 17999.0) [[likely]] {  // false for NaN
@@ -79,49 +81,13 @@ std::int16_t angle_centideg(double deg) {
   return static_cast<std::int16_t>(scaled < 0 ? -t : t);
 }
 
-// angle_centideg of two angles at once: each lane the fast path's operations (calib/lanes2.hpp,
-// the truncation through int32 as the cast), angle_centideg itself for both when either lane is
-// off the fast path.
-std::array<std::int16_t, 2> angle_centideg2(double deg0, double deg1) {
-  using calib::lanes::V2, calib::lanes::splat, calib::lanes::constant, calib::lanes::bits;
-  const V2 q = calib::lanes::make(deg0, deg1) * constant<bits(100.0)>();
-  const V2 m = calib::lanes::abs(q) + constant<bits(0.5)>();
-  if (calib::lanes::all(m < constant<bits(17999.0)>())) [[likely]] {
-    const V2 t = calib::lanes::trunc_small(m);
-    const V2 frac = m - t;  // exact
-    if (calib::lanes::all((frac > constant<bits(1e-9)>()) & (frac < constant<bits(1.0 - 1e-9)>())))
-        [[likely]] {
-      const V2 v = calib::lanes::negate_where(q < splat(0.0), t);
-      return {static_cast<std::int16_t>(calib::lanes::lane0(v)),
-              static_cast<std::int16_t>(calib::lanes::lane1(v))};
-    }
-  }
-  return {angle_centideg(deg0), angle_centideg(deg1)};
-}
+namespace {
 
 bool angle_in_range(std::int16_t raw) {
   return raw >= -18000 && raw <= 18000;
 }
 
 }  // namespace
-
-CanFrame encode_tilt(int node, const Tilt& tilt) {
-  CanFrame f = make(kTiltBase, node, 8);
-  const auto [pitch, roll] = angle_centideg2(tilt.pitch_deg, tilt.roll_deg);
-  // Bytes 0..6 in one register, byte i at bits 8i (put_i16's order; byte 6 reserved 0), the
-  // E2E counter as e2e_protect sets it and the CRC from the register (e2e_crc_le): the bytes of
-  // put_i16 and e2e_protect, written once.
-  const std::uint64_t data = static_cast<std::uint64_t>(static_cast<std::uint16_t>(pitch)) |
-                             static_cast<std::uint64_t>(static_cast<std::uint16_t>(roll)) << 16 |
-                             static_cast<std::uint64_t>(tilt.status) << 32 |
-                             static_cast<std::uint64_t>(tilt.counter % kCounterModulo) << 40;
-  const std::uint64_t bytes = data | static_cast<std::uint64_t>(e2e_crc_le(f.id, data)) << 56;
-  if constexpr (std::endian::native == std::endian::little)
-    std::memcpy(f.data.data(), &bytes, sizeof bytes);  // one store
-  else
-    for (std::size_t i = 0; i < 8; ++i) f.data[i] = static_cast<std::uint8_t>(bytes >> (8 * i));
-  return f;
-}
 
 Result<Tilt> decode_tilt(int node, const CanFrame& f) {
   if (auto s = check_frame(kTiltBase, node, f, 8); !s) return s.error();
@@ -175,8 +141,8 @@ Result<Raw> decode_raw(int node, const CanFrame& f) {
 
 CanFrame encode_alarm(int node, const Alarm& a) {
   CanFrame f = make(kAlarmBase, node, 8);
-  put_i16(f, 0, angle_centideg(a.pitch_deg));
-  put_i16(f, 2, angle_centideg(a.roll_deg));
+  put_i16(f, 0, detail::angle_centideg(a.pitch_deg));
+  put_i16(f, 2, detail::angle_centideg(a.roll_deg));
   f.data[4] = static_cast<std::uint8_t>(a.bits & ~kAlarmReservedMask);
   e2e_protect(f, a.counter);
   return f;

@@ -5,10 +5,15 @@
 #pragma once
 
 #include <array>
+#include <bit>
 #include <cstdint>
+#include <cstring>
 #include <optional>
 
+#include "calib/always_inline.hpp"
+#include "calib/lanes2.hpp"
 #include "protocol/can_frame.hpp"
+#include "protocol/e2e.hpp"
 #include "protocol/error.hpp"
 
 namespace inclino::protocol {
@@ -75,8 +80,9 @@ struct Tilt {
   std::uint8_t counter = 0;  // 0..14
   friend bool operator==(const Tilt&, const Tilt&) = default;
 };
-// Encodes a Tilt frame (counter taken modulo 15, status bit 7 cleared) with its CRC.
-CanFrame encode_tilt(int node, const Tilt& tilt);
+// Encodes a Tilt frame (counter taken modulo 15, status bit 7 cleared) with its CRC. Inline
+// (below): the device encodes one per sample and its caller keeps the angles in registers.
+inline CanFrame encode_tilt(int node, const Tilt& tilt);
 // Decodes a Tilt frame of `node`; checks DLC, ID, CRC, counter, ranges and reserved bits.
 Result<Tilt> decode_tilt(int node, const CanFrame& frame);
 
@@ -149,5 +155,53 @@ Result<Emcy> decode_emcy(int node, const CanFrame& frame);
 
 // The node a frame comes from given its function-code base, or 0 when it is not such a frame.
 int node_of(std::uint32_t base, const CanFrame& frame);
+
+// The per-sample part of the encoders, inline (issue 14).
+namespace detail {
+
+// angle_to_centideg (protocol/scaling.hpp) for every double, its fast path first (frames.cpp has
+// the derivation and the exact fallback).
+std::int16_t angle_centideg(double deg);
+
+// angle_centideg of two angles at once, as the little-endian int16s of the Tilt frame's bytes
+// 0..3 (pitch in bits 0..15, roll in 16..31): each lane the fast path's operations
+// (calib/lanes2.hpp), angle_centideg itself for both when either lane is off the fast path. The
+// value q < 0 ? -t : t, t = trunc(m), is trunc(q < 0 ? -m : m) (truncation is odd), converted
+// once: cvttpd2dq gives the int32 the cast gives, and |t| < 17999 fits the int16 unchanged.
+inline std::uint32_t angle_centideg2(double deg0, double deg1) {
+  using calib::lanes::V2, calib::lanes::splat, calib::lanes::constant, calib::lanes::bits;
+  const V2 q = calib::lanes::make(deg0, deg1) * constant<bits(100.0)>();
+  const V2 m = calib::lanes::abs(q) + constant<bits(0.5)>();
+  if (calib::lanes::all(m < constant<bits(17999.0)>())) [[likely]] {
+    const V2 t = calib::lanes::trunc_small(m);
+    const V2 frac = m - t;  // exact
+    if (calib::lanes::all((frac > constant<bits(1e-9)>()) & (frac < constant<bits(1.0 - 1e-9)>())))
+        [[likely]]
+      return calib::lanes::trunc_int16x2(calib::lanes::negate_where(q < splat(0.0), m));
+  }
+  return static_cast<std::uint16_t>(angle_centideg(deg0)) |
+         static_cast<std::uint32_t>(static_cast<std::uint16_t>(angle_centideg(deg1))) << 16;
+}
+
+}  // namespace detail
+
+INCLINO_ALWAYS_INLINE CanFrame encode_tilt(int node, const Tilt& tilt) {
+  CanFrame f;
+  f.id = kTiltBase + static_cast<std::uint32_t>(node & 0x7F);
+  f.dlc = 8;
+  const std::uint32_t angles = detail::angle_centideg2(tilt.pitch_deg, tilt.roll_deg);
+  // Bytes 0..6 in one register, byte i at bits 8i (little-endian int16s; byte 6 reserved 0), the
+  // E2E counter as e2e_protect sets it and the CRC from the register (e2e_crc_le): the bytes of
+  // put_i16 and e2e_protect, written once.
+  const std::uint64_t data = static_cast<std::uint64_t>(angles) |
+                             static_cast<std::uint64_t>(tilt.status) << 32 |
+                             static_cast<std::uint64_t>(tilt.counter % kCounterModulo) << 40;
+  const std::uint64_t bytes = data | static_cast<std::uint64_t>(e2e_crc_le(f.id, data)) << 56;
+  if constexpr (std::endian::native == std::endian::little)
+    std::memcpy(f.data.data(), &bytes, sizeof bytes);  // one store
+  else
+    for (std::size_t i = 0; i < 8; ++i) f.data[i] = static_cast<std::uint8_t>(bytes >> (8 * i));
+  return f;
+}
 
 }  // namespace inclino::protocol

@@ -72,16 +72,23 @@ Eigen::Matrix3d sqrt_psd(const Eigen::Matrix3d& c) {
          e.eigenvectors().transpose();
 }
 
+// The element at rank round(q (size - 1)) of v in ascending order (v is reordered).
 double quantile(std::vector<double>& v, double q) {
-  std::sort(v.begin(), v.end());
   const auto i = static_cast<std::size_t>(std::min<double>(
       static_cast<double>(v.size() - 1), q * static_cast<double>(v.size() - 1) + 0.5));
-  return v[i];
+  const auto at = v.begin() + static_cast<std::ptrdiff_t>(i);
+  std::nth_element(v.begin(), at, v.end());  // the value a full sort puts there
+  return *at;
 }
 
 struct Errors {
   std::vector<double> worst_deg;  // max(|Δpitch|, |Δroll|)
   double sum_sq = 0.0;            // of Δpitch and Δroll
+  // Empties it for the next draw (keeping the capacity).
+  void clear() {
+    worst_deg.clear();
+    sum_sq = 0.0;
+  }
   void add(const Eigen::Vector3d& g, const Tilt& truth, const Eigen::Vector3d& eps) {
     const Tilt t = compute_tilt(g + eps, AngleMode::horizon);
     const double dp = angle_diff_deg(t.pitch_deg, truth.pitch_deg);
@@ -153,6 +160,9 @@ Certificate certify(const Capture& capture, const Solution& solution, const Plac
   Normal normal;
   std::vector<double> p95_all, p95_noise;
   double sq_all = 0.0, sq_noise = 0.0;
+  Errors all, noise_only;
+  all.worst_deg.reserve(grid.size());
+  noise_only.worst_deg.reserve(grid.size());
   for (int d = 0; d < o.draws; ++d) {
     Eigen::Matrix<double, 6, 3> nu, delta;
     for (int f = 0; f < 6; ++f)
@@ -176,7 +186,8 @@ Certificate certify(const Capture& capture, const Solution& solution, const Plac
           (seen[ks] + t(k) * a[ks] + omega.cross(t)).transpose();
     }
     const Matrix43 E_all = -Hk * (delta + nu), E_noise = -Hk * nu;
-    Errors all, noise_only;
+    all.clear();
+    noise_only.clear();
     for (const Point& pt : grid) {
       const Eigen::Vector3d g = pt.w.head<3>();
       all.add(g, pt.truth, E_all.transpose() * pt.w);

@@ -16,6 +16,10 @@ using P::Error;
 
 namespace {
 
+// The CAN thread's longest wait for a frame (Device::run).
+constexpr int kCanWaitSdoMs = 20;    // an SDO transfer is open
+constexpr int kCanWaitIdleMs = 100;  // otherwise
+
 bool auto_start(const DeviceConfig& c) {
   return (c.nmt_startup & 0x4u) == 0;
 }
@@ -714,8 +718,11 @@ void Device::run(const std::atomic<bool>& stop) {
     can_thread = std::thread([&] {
       bus::RxFrame rx;
       while (!stop) {
-        // Short waits: the SDO server's timeout is checked between frames.
-        const auto s = can_->receive(rx, 20);
+        // Frames wake the thread. Without one it wakes every 20 ms while an SDO transfer is
+        // open (its 1 s timeout is checked between frames) and every 100 ms otherwise (stop,
+        // the overrun hold, filters changed by another thread): fewer wake-ups of an idle
+        // node, which sixteen emulated nodes on one 2-vCPU guest pay for (issue 15).
+        const auto s = can_->receive(rx, sdo_.busy() ? kCanWaitSdoMs : kCanWaitIdleMs);
         const std::int64_t now = monotonic_now_us();
         if (s == bus::BusStatus::kOk) {
           on_frame(rx.frame, now);

@@ -204,8 +204,17 @@ class Calibration {
   std::uint64_t capture_start_samples_ = 0;
   int round_ = 1;
   int last_progress_step_ = -1;
-  std::string last_board_key_;  // the board line without its percentage, as shown last
-  int mapping_ = 0;             // 0x2103:6
+  // The board line's fields but its percentage, as shown last.
+  struct BoardKey {
+    int done = -1;
+    std::string target;
+    std::optional<calib::Position> face;
+    bool still = false;
+    CaptureState state = CaptureState::kWaiting;
+    bool operator==(const BoardKey&) const = default;
+  };
+  BoardKey last_board_key_;
+  int mapping_ = 0;                                         // 0x2103:6
   Eigen::Matrix3d rotation_ = Eigen::Matrix3d::Identity();  // 0x2103:3..5
   int filter_window_ = 10;                                  // 0x2002
   int accel_every_ = 0;      // snapshots: every n-th Accel frame (0: 0x2020 over SDO)

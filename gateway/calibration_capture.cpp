@@ -115,12 +115,13 @@ void Calibration::progress(const CaptureStatus& s, const std::string& target) {
   if (batch_ != nullptr) {  // the board redraws at its own rate; plain lines on state changes
     // A state change at once, the percentage at most every 100 ms (sixteen units' Raw frames
     // would otherwise format 800 lines a second for a board drawn 4 times a second).
-    const std::string face = s.face ? housing_name(*s.face) : "ambiguous";
-    std::string key = fmt::format("[{}/6] {:<7} face {:<9} {:<6} {:<9}", s.done, target, face,
-                                  s.still ? "still" : "moving", to_string(s.state));
+    // The line's fields compared, not formatted: a line is only formatted when it is shown.
+    BoardKey key{s.done, target, s.face, s.still, s.state};
     if (key == last_board_key_ && now - last_progress_ms_ < 100) return;
     last_progress_ms_ = now;
-    show_state(fmt::format("{} {:3.0f}%", key, s.progress * 100));
+    const std::string face = s.face ? housing_name(*s.face) : "ambiguous";
+    show_state(fmt::format("[{}/6] {:<7} face {:<9} {:<6} {:<9} {:3.0f}%", s.done, target, face,
+                           s.still ? "still" : "moving", to_string(s.state), s.progress * 100));
     last_board_key_ = std::move(key);
     return;
   }

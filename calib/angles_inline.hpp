@@ -7,6 +7,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "calib/all_finite.hpp"
 #include "calib/always_inline.hpp"
 #include "calib/exact_threshold.hpp"
 #include "calib/fast_atan2.hpp"
@@ -67,7 +68,7 @@ inline bool check_reading(const Eigen::Vector3d& a, const AngleLimits& limits, T
 // squared norm, monotone: calib/exact_threshold.hpp); no square root. magnitude_g stays 0,
 // magnitude_off false but for non-finite input.
 inline bool check_reading_angles(const Eigen::Vector3d& a, double free_fall_g2, Tilt& t) {
-  if (!a.allFinite()) [[unlikely]] {
+  if (!all_finite(a)) [[unlikely]] {
     t.valid = false;
     t.magnitude_off = true;
     return false;
@@ -129,7 +130,7 @@ INCLINO_ALWAYS_INLINE Tilt tilt_full(const Eigen::Vector3d& a, FullBranch branch
 // FullModeTracker's rule: the branch chosen while upright (or on the first finite reading).
 INCLINO_ALWAYS_INLINE void choose_branch(const Eigen::Vector3d& a, bool& primed,
                                          FullBranch& branch) {
-  if (a.allFinite() && (a.z() >= 0.0 || !primed)) {
+  if (all_finite(a) && (a.z() >= 0.0 || !primed)) {
     branch = std::fabs(a.x()) >= std::fabs(a.y()) ? FullBranch::pitch : FullBranch::roll;
     primed = true;
   }

@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <cmath>
 
+#include "calib/all_finite.hpp"
 #include "calib/always_inline.hpp"
 #include "calib/exact_threshold.hpp"
 
@@ -68,7 +69,7 @@ inline void StillnessDetector::restart_quiet() {
 
 // The equations are at the top of calib/stillness.cpp.
 INCLINO_ALWAYS_INLINE void StillnessDetector::update(const Eigen::Vector3d& a, double dt_s) {
-  if (!a.allFinite() || !(dt_s > 0.0) || !std::isfinite(dt_s)) [[unlikely]] {
+  if (!all_finite(a) || !(dt_s > 0.0) || !std::isfinite(dt_s)) [[unlikely]] {
     still_ = false;
     restart_quiet();
     return;

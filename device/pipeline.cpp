@@ -118,6 +118,7 @@ void Pipeline::configure(const DeviceConfig& config) {
     window_.assign(window, Eigen::Vector3d::Zero());
     window_size_ = window;
     window_pos_ = window_fill_ = 0;
+    window_fill_d_ = 0;
     window_sum_.setZero();
   }
   AlarmLimits limits;
@@ -173,27 +174,36 @@ Outputs Pipeline::process(const RawSample& sample, std::int64_t now_us) {
     g_xy = a_xy + splat(0.0);
     g_z = a_z + 0.0;
   } else {
-    // Moving average: subtract the sample leaving the window, add the new one.
-    double* slot = window_[window_pos_].data();
-    const V2 sum_xy = load(window_sum_.data()) + (a_xy - load(slot));
-    calib::lanes::store(window_sum_.data(), sum_xy);
-    window_sum_(2) += a_z - slot[2];
+    // Moving average: subtract the sample leaving the window, add the new one (the sum in
+    // registers until it is stored).
+    const std::size_t pos = window_pos_;
+    double* slot = window_[pos].data();
+    V2 sum_xy = load(window_sum_.data()) + (a_xy - load(slot));
+    double sum_z = window_sum_(2) + (a_z - slot[2]);
     calib::lanes::store(slot, a_xy);
     slot[2] = a_z;
-    if (++window_pos_ == window_size_) window_pos_ = 0;
-    window_fill_ = std::min(window_fill_ + 1, window_size_);
-    if (window_pos_ == 0) {
-      // Re-sum once per cycle so rounding never accumulates.
-      window_sum_.setZero();
-      for (std::size_t i = 0; i < window_fill_; ++i) window_sum_ += window_[i];
+    if (window_fill_ < window_size_) [[unlikely]] {  // std::min(fill + 1, size)
+      ++window_fill_;
+      window_fill_d_ = static_cast<double>(window_fill_);
     }
+    if (pos + 1 == window_size_) [[unlikely]] {
+      window_pos_ = 0;
+      // Re-sum once per cycle so rounding never accumulates.
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      for (std::size_t i = 0; i < window_fill_; ++i) sum += window_[i];
+      sum_xy = load(sum.data());
+      sum_z = sum(2);
+    } else {
+      window_pos_ = pos + 1;
+    }
+    calib::lanes::store(window_sum_.data(), sum_xy);
+    window_sum_(2) = sum_z;
     // x / 1 is x (every double, NaN included): no division while the window holds one sample.
-    g_xy = load(window_sum_.data());
-    g_z = window_sum_(2);
+    g_xy = sum_xy;
+    g_z = sum_z;
     if (window_fill_ != 1) {
-      const double fill = static_cast<double>(window_fill_);
-      g_xy = g_xy / splat(fill);
-      g_z = g_z / fill;
+      g_xy = g_xy / splat(window_fill_d_);
+      g_z = g_z / window_fill_d_;
     }
   }
   // R^T g, as Eigen's product.

@@ -12,6 +12,8 @@
 #include <numbers>
 #include <random>
 
+#include "calib/all_finite.hpp"
+
 namespace {
 
 using inclino::calib::fast_atan2;
@@ -204,3 +206,74 @@ TEST(FastAtan2x2, SpecialInputsInOneLaneGiveLibmsResultsAndLeaveTheOtherLane) {
 }
 
 }  // namespace
+
+// calib/lanes2.hpp's lane helpers of issue 14 and calib/all_finite.hpp against the scalar
+// definitions they stand for: mask_bits (bit i = the condition in lane i), store_lanes (two
+// scalar stores), trunc_int16x2 (static_cast<std::int32_t> of each lane, its low 16 bits), and
+// all_finite (std::isfinite of every component).
+
+namespace inclino::calib {
+namespace {
+
+TEST(CalibLanes, MaskBitsAreTheLanesConditions) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double v[] = {-1.0, 0.0, -0.0, 2.5, nan, 1e300};
+  for (const double a : v)
+    for (const double b : v) {
+      const lanes::V2 x = lanes::make(a, b), zero = lanes::splat(0.0);
+      const unsigned want = (a < 0.0 ? 1u : 0u) | (b < 0.0 ? 2u : 0u);
+      EXPECT_EQ(lanes::mask_bits(x < zero), want) << a << ", " << b;
+      const unsigned want_ge = (a >= 0.0 ? 1u : 0u) | (b >= 0.0 ? 2u : 0u);
+      EXPECT_EQ(lanes::mask_bits(x >= zero), want_ge) << a << ", " << b;
+    }
+}
+
+TEST(CalibLanes, StoreLanesWritesEachLaneWhereItIsTold) {
+  double p = 0, r = 0, untouched = 7;
+  lanes::store_lanes(&p, &r, lanes::make(-1.25, 3.5));
+  EXPECT_EQ(p, -1.25);
+  EXPECT_EQ(r, 3.5);
+  EXPECT_EQ(untouched, 7);
+}
+
+TEST(CalibLanes, TruncInt16x2IsTheCastOfEachLane) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> U(-32767.9, 32767.9);
+  for (int i = 0; i < 200000; ++i) {
+    double a = U(rng), b = U(rng);
+    if (i % 4 == 1) a = std::round(a) + ((rng() & 1) ? 0.5 : -0.5);  // halves truncate too
+    if (i % 4 == 2) b = std::nextafter(std::round(b), 0.0);          // just inside an integer
+    if (i % 97 == 0) a = -0.0;
+    const auto want = static_cast<std::uint32_t>(
+        static_cast<std::uint16_t>(static_cast<std::int32_t>(a)) |
+        static_cast<std::uint32_t>(static_cast<std::uint16_t>(static_cast<std::int32_t>(b))) << 16);
+    ASSERT_EQ(lanes::trunc_int16x2(lanes::make(a, b)), want) << a << ", " << b;
+  }
+}
+
+TEST(CalibAllFinite, IsStdIsfiniteOfEveryComponent) {
+  const double inf = std::numeric_limits<double>::infinity();
+  const double v[] = {0.0,
+                      -0.0,
+                      1.0,
+                      -3.5e307,
+                      std::numeric_limits<double>::max(),
+                      std::numeric_limits<double>::denorm_min(),
+                      inf,
+                      -inf,
+                      std::numeric_limits<double>::quiet_NaN(),
+                      -std::numeric_limits<double>::quiet_NaN()};
+  int finite = 0, not_finite = 0;
+  for (const double x : v)
+    for (const double y : v)
+      for (const double z : v) {
+        const bool want = std::isfinite(x) && std::isfinite(y) && std::isfinite(z);
+        ASSERT_EQ(all_finite(Eigen::Vector3d(x, y, z)), want) << x << ", " << y << ", " << z;
+        (want ? finite : not_finite)++;
+      }
+  EXPECT_EQ(finite, 6 * 6 * 6);
+  EXPECT_EQ(not_finite, 1000 - 216);
+}
+
+}  // namespace
+}  // namespace inclino::calib

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string_view>
@@ -43,6 +44,11 @@ struct Tilt {
 //  horizon: both in [-90, 90] (CiA 410 slope), `inverted` tells the hemisphere.
 //  euler:   ST DT0058 Rxyz: roll = atan2(Ay1, Az1) in (-180, 180], pitch in [-90, 90].
 Tilt compute_tilt(const Eigen::Vector3d& accel_g, AngleMode mode, const AngleLimits& limits = {});
+
+// compute_tilt(accel_g, AngleMode::horizon, {})'s (pitch_deg, roll_deg), bit for bit, without
+// its magnitude fields: both angles on two lanes, no |a| root (for the certificate's grid, which
+// computes 50 000 of them per calibration).
+std::array<double, 2> horizon_angles_deg(const Eigen::Vector3d& accel_g);
 
 // Which angle carries the inversion in `full` mode (docs/angles.md).
 enum class FullBranch : std::uint8_t { pitch, roll };

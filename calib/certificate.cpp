@@ -90,9 +90,9 @@ struct Errors {
     sum_sq = 0.0;
   }
   void add(const Eigen::Vector3d& g, const Tilt& truth, const Eigen::Vector3d& eps) {
-    const Tilt t = compute_tilt(g + eps, AngleMode::horizon);
-    const double dp = angle_diff_deg(t.pitch_deg, truth.pitch_deg);
-    const double dr = angle_diff_deg(t.roll_deg, truth.roll_deg);
+    const auto [pitch_deg, roll_deg] = horizon_angles_deg(g + eps);  // compute_tilt's, horizon
+    const double dp = angle_diff_deg(pitch_deg, truth.pitch_deg);
+    const double dr = angle_diff_deg(roll_deg, truth.roll_deg);
     worst_deg.push_back(std::max(std::fabs(dp), std::fabs(dr)));
     sum_sq += dp * dp + dr * dr;
   }

@@ -264,6 +264,38 @@ TEST(CalibAngles, WrapIsBitForBitTheFmodWrap) {
   EXPECT_TRUE(std::isnan(angle_diff_deg(INFINITY, 0.0)));
 }
 
+// The certificate's two-lane horizon angles against compute_tilt's horizon mode, bit for bit:
+// random readings of every length on the sphere (upright and inverted), near free fall, near
+// the axes, signed zeros and non-finite components.
+TEST(CalibAngles, HorizonAnglesAreComputeTiltsBitForBit) {
+  const auto same = [](const Eigen::Vector3d& a) {
+    const Tilt want = compute_tilt(a, AngleMode::horizon);
+    const auto got = horizon_angles_deg(a);
+    const auto bits = [](double v) { return std::bit_cast<std::uint64_t>(v); };
+    return bits(got[0]) == bits(want.pitch_deg) && bits(got[1]) == bits(want.roll_deg);
+  };
+  for (std::uint64_t i = 0; i < 200000; ++i) {
+    const Eigen::Vector3d u(sim::uniform_pm1(5, 0, i), sim::uniform_pm1(5, 1, i),
+                            sim::uniform_pm1(5, 2, i));
+    // lengths from 1e-3 g (free fall) to 8 g, more of them near 1 g
+    const double len = std::pow(2.0, 13.0 * sim::uniform_pm1(5, 3, i) * std::fabs(u(0)) - 0.5);
+    const Eigen::Vector3d a = u.norm() > 0.0 ? Eigen::Vector3d(u.normalized() * len) : u;
+    ASSERT_TRUE(same(a)) << a.transpose();
+  }
+  const double inf = std::numeric_limits<double>::infinity(), nan = std::nan("");
+  const double ff = AngleLimits{}.free_fall_g;
+  for (const Eigen::Vector3d& a :
+       {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, 0, -1), Eigen::Vector3d(0, 0, -0.0),
+        Eigen::Vector3d(-0.0, -0.0, 0.0), Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(-1, 0, 0),
+        Eigen::Vector3d(0, 1, -0.0), Eigen::Vector3d(0, -1, 0), Eigen::Vector3d(ff, 0, 0),
+        Eigen::Vector3d(std::nextafter(ff, 0.0), 0, 0),
+        Eigen::Vector3d(0, 0, std::nextafter(ff, 1.0)), Eigen::Vector3d(nan, 0, 1),
+        Eigen::Vector3d(0, inf, 1), Eigen::Vector3d(0, 0, -inf),
+        Eigen::Vector3d(1e-310, 1e-310, 1e-310), Eigen::Vector3d(1e200, -1e200, 1e200)}) {
+    EXPECT_TRUE(same(a)) << a.transpose();
+  }
+}
+
 // Means derived by hand: two angles symmetric about m have the resultant along m; for 0, 0, 90
 // the resultant is (cos, sin) sums (2, 1), atan(1/2) = 26.565051177077990 deg.
 std::optional<double> circular_mean(std::initializer_list<double> degs) {

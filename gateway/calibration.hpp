@@ -119,6 +119,8 @@ class Calibration {
   // accel_on_), or none once its session is over.
   void report_streams(bool in_session);
   int fail(const std::string& step, const std::string& why, int code);
+  // In a batch (o_.quiet): Raw down to 1 Hz once the last face is captured; 0 or the exit status.
+  int slow_raw_after_capture();
   // True when Ctrl-C was pressed: the caller fails the step (nothing is written after it).
   bool interrupted() const { return g_calibrate_abort; }
   bool sdo_ok(bool ok, const std::string& step) {

@@ -99,6 +99,18 @@ void Calibration::write_report(const std::vector<PositionResidual>& rows) {
   std::ofstream(o_.out_dir + "/report.svg") << html.substr(a, b + 6 - a) << "\n";
 }
 
+int Calibration::slow_raw_after_capture() {
+  // A batch's units need no Raw after their last capture: one frame a second. Slowed before the
+  // solve, the streams have left the SDO budget's window by the time sixteen units write,
+  // commit and verify at once.
+  if (!o_.quiet) return 0;
+  if (!sdo_ok(sdo_->write(0x2200, 5, 100, 1), "slow the Raw stream after the capture"))
+    return fail(failure_.first, failure_.second, kExitBus);
+  raw_divider_now_ = 100;
+  report_streams(true);
+  return 0;
+}
+
 int Calibration::fail(const std::string& step, const std::string& why, int code) {
   // After Ctrl-C whichever step stopped (a wait that gave up, a transfer cut short) stopped
   // because of it: the exit status says interrupted.
@@ -283,6 +295,8 @@ int Calibration::run() {
   // 3. The six faces (and with --second-temperature, again there).
   std::optional<double> t1, t2;
   if (const int rc = capture_round(1, o_.temperature_c, t1); rc != 0) return rc;
+  if (!o_.second_temperature_c)
+    if (const int rc = slow_raw_after_capture(); rc != 0) return rc;
   lap("capture_ms");
   result_["capture"] = {
       {"samples", ctl_->samples()},          {"lost_samples", ctl_->lost_samples()},
@@ -330,6 +344,7 @@ int Calibration::run() {
       return fail("second temperature", "the device reports no temperature (0x2020:4 = 0x8000)",
                   kExitFailed);
     if (const int rc = capture_round(2, o_.second_temperature_c, t2); rc != 0) return rc;
+    if (const int rc = slow_raw_after_capture(); rc != 0) return rc;
     lap("capture_ms");
     if (!t2)
       return fail("second temperature", "the device reports no temperature (0x2020:4 = 0x8000)",
@@ -381,15 +396,6 @@ int Calibration::run() {
   for (int r = 0; r < 4; ++r)
     result_["X"].push_back({sol.fit.X(r, 0), sol.fit.X(r, 1), sol.fit.X(r, 2)});
 
-  // A batch's units need no Raw after their capture: one frame a second (keeps the bus free for
-  // the write, commit and verification of sixteen units at once).
-  if (o_.quiet) {
-    if (!sdo_ok(sdo_->write(0x2200, 5, 100, 1), "write (slow the Raw stream)"))
-      return fail(failure_.first, failure_.second, kExitBus);
-    raw_divider_now_ = 100;
-    report_streams(true);
-  }
-  lap("solve_ms");
   // 5. Write, commit, read back the CRC.
   show_state("write, commit");
   if (interrupted()) return fail("write", "interrupted (Ctrl-C)", kExitInterrupted);

@@ -72,8 +72,8 @@ class SdoServer {
   // A frame on 0x600+node: answers it (expedited or segmented, upload or download).
   SdoServerResult on_request(const protocol::CanFrame& frame, SdoTarget& target,
                              std::int64_t now_us);
-  // Abort 0x05040000 for a segmented transfer idle longer than timeout_us (the caller polls
-  // every few ms).
+  // Abort 0x05040000 for a segmented transfer idle longer than timeout_us (the device's CAN
+  // thread polls every 20 ms while busy()).
   SdoServerResult poll(std::int64_t now_us);
   // Drops any transfer in progress without a frame (NMT reset communication, stopped state).
   void reset();

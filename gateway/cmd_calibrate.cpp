@@ -395,7 +395,7 @@ int Calibration::run() {
   }
   for (int r = 0; r < 4; ++r)
     result_["X"].push_back({sol.fit.X(r, 0), sol.fit.X(r, 1), sol.fit.X(r, 2)});
-
+  lap("solve_ms");  // the second round's solve and the thermal fit, with the first solve
   // 5. Write, commit, read back the CRC.
   show_state("write, commit");
   if (interrupted()) return fail("write", "interrupted (Ctrl-C)", kExitInterrupted);

@@ -100,9 +100,10 @@ std::array<double, 2> horizon_angles_deg(const Eigen::Vector3d& a) {
   // Upright (Az1 >= 0), full mode's angles are the horizon formula's (compute_tilt_full), on two
   // lanes bit for bit as the scalars (detail::full_angles); both lie in [-90, 90], where the
   // wrap is only the + 0 of compute_tilt. Free fall is compute_tilt's |a| < free_fall_g, decided
-  // on the square exactly (free_fall_g2_of). Anything else takes compute_tilt itself.
+  // on the square exactly (check_reading_angles). Anything else takes compute_tilt itself.
   static const double kFreeFallG2 = free_fall_g2_of(AngleLimits{});
-  if (a.z() >= 0.0 && a.allFinite() && !(a.squaredNorm() < kFreeFallG2)) [[likely]] {
+  Tilt checked;
+  if (a.z() >= 0.0 && detail::check_reading_angles(a, kFreeFallG2, checked)) [[likely]] {
     const lanes::V2 deg = detail::full_angles(a, FullBranch::pitch);
     return {lanes::lane0(deg), lanes::lane1(deg)};
   }

@@ -8,8 +8,10 @@ Run (from the repository root, after a build; vcan through the project's VM):
 Per batch size: N inclino-device processes (nodes 10.., one secret), then twice
 `inclino-gateway calibrate --nodes 10-.. --rig sim --seconds S --bitrate 250000
 --sdo-timeout-ms 5000`: first alone (the wall time and where it goes), then with
-`candump -L vcan0` capturing the bus (its load; candump's CPU in the guest grows with the frame
-rate, so it would slow the larger batches' emulated devices more)
+`candump -L -d -r 8MiB vcan0` capturing the bus (its load; the frames the kernel dropped for
+candump are counted and printed: the load is whole only when that count is 0; candump's CPU
+in the guest grows with the frame rate, so it would slow the larger batches' emulated devices
+more)
 (the bus plan of gateway/bus_plan.hpp: Tilt and Accel paused, Raw every n-th sample's mean).
 The bus load comes from that capture through `inclino-gateway decode --stats` (worst-case
 stuffing, 250 kbit/s): the mean over the batch and the busiest second while every unit was in its
@@ -198,7 +200,8 @@ def cpu_s(pid):
 
 def calibrate(devs, n, name, capture):
     """One `calibrate --nodes` of devs (exits on failure): (CompletedProcess, wall s, guest CPU
-    s by process, launch and exit times, the candump log's path when `capture`)."""
+    s by process, launch and exit times, and when `capture` (the candump log's path, the frames
+    the kernel dropped for candump))."""
     if args.keep:
         out = os.path.join(args.keep, name)
         os.makedirs(out, exist_ok=True)
@@ -208,7 +211,7 @@ def calibrate(devs, n, name, capture):
     dump = None
     with open(dump_path, "wb") as dump_file:
         if capture:
-            dump = subprocess.Popen(["candump", "-L", "vcan0"], stdout=dump_file)
+            dump = lib.candump(dump_file)  # 8 MiB buffer; drops reported (inclino_test_lib)
         gateway_children_before = sum(os.times()[2:4])
         devices_before = sum(cpu_s(d.proc.pid) for d in devs)
         dump_before = cpu_s(dump.pid) if dump else 0.0
@@ -226,9 +229,12 @@ def calibrate(devs, n, name, capture):
         cpu = {"devices": sum(cpu_s(d.proc.pid) for d in devs) - devices_before,
                "candump": cpu_s(dump.pid) - dump_before if dump else 0.0,
                "gateway": sum(os.times()[2:4]) - gateway_children_before}
+        dropped = 0
         if dump:
             dump.terminate()
             dump.wait(timeout=10)
+    if dump:
+        dropped = lib.strip_dropcount(dump_path)
     with open(os.path.join(out, "calibrate.stderr"), "w") as f:
         f.write(stderr)
     if gw.returncode != 0:
@@ -239,7 +245,7 @@ def calibrate(devs, n, name, capture):
             why = stderr[-3000:]
         sys.exit(f"batch of {n} failed ({gw.returncode}): {why}")
     p = subprocess.CompletedProcess(gw.args, gw.returncode, stdout, stderr)
-    return p, wall, cpu, launched_s, exited_s, dump_path if capture else None
+    return p, wall, cpu, launched_s, exited_s, (dump_path, dropped) if capture else None
 
 
 def run_batch(n):
@@ -258,7 +264,8 @@ def run_batch(n):
         # that grows with the frame rate (see the CPU lines), which would slow the emulated
         # devices and the gateway of the larger batches more than the smaller ones.
         p, wall, cpu, launched_s, exited_s, _ = calibrate(devs, n, f"batch-{n}", False)
-        p2, wall2, cpu2, _, _, dump_path = calibrate(devs, n, f"batch-{n}-captured", True)
+        p2, wall2, cpu2, _, _, (dump_path, dropped) = calibrate(devs, n, f"batch-{n}-captured",
+                                                                True)
         batch = json.loads(p.stdout)
         lost = sum(u["result"]["capture"]["raw_lost"] + u["result"]["capture"]["raw_corrupt"]
                    for b in (batch, json.loads(p2.stdout)) for u in b["units"])
@@ -268,6 +275,7 @@ def run_batch(n):
         return {"units": n, "wall_s": wall, "plan": batch["options"]["bus_plan"], "lost": lost,
                 "mean_load": mean_load, "busiest_load": busiest,
                 "busiest_no_rig": busiest_no_rig, "busiest_kinds": busiest_kinds, "cpu": cpu,
+                "candump_dropped": dropped,
                 "wall_captured_s": wall2, "cpu_captured": cpu2,
                 "errors": errors,
                 "durations": [u["result"]["duration_s"] for u in batch["units"]],
@@ -296,7 +304,7 @@ print(f"calibrate --nodes, --rig sim --seconds {args.seconds} --bitrate 250000, 
       f"--verify; {os.uname().release} (under scripts/with-vcan: QEMU TCG)")
 print(f"{'units':>5} {'wall s':>7} {'vs 1':>6} {'captured':>8} {'divider':>7} {'plan %':>7} {'mean %':>7} "
       f"{'busiest s %':>11} {'w/o rig %':>9} {'lost':>5} {'error max deg':>13} {'median':>7} "
-      f"{'cert p95+':>9} {'err/own p95+':>12}")
+      f"{'cert p95+':>9} {'err/own p95+':>12} {'dump lost':>9}")
 one = results[0]["wall_s"]
 for r in results:
     e = list(r["errors"].values())
@@ -305,7 +313,7 @@ for r in results:
           f"{r['plan']['raw_divider']:7d} {r['plan']['load_percent']:7.1f} {r['mean_load']:7.1f} "
           f"{r['busiest_load']:11.1f} {r['busiest_no_rig']:9.1f} {r['lost']:5d} {max(e):13.4f} "
           f"{statistics.median(e):7.4f} "
-          f"{r['p95_high']:9.4f} {r['vs_own_cert']:12.2f}")
+          f"{r['p95_high']:9.4f} {r['vs_own_cert']:12.2f} {r['candump_dropped']:9d}")
 print_steps(results)
 for r in results:
     for what, c, w in (("", r["cpu"], r["wall_s"]),
@@ -329,7 +337,7 @@ for r in results:
         f"of 250 kbit/s ({r['busiest_no_rig']:.1f} % without the sim rig's SDO; plan "
         f"{r['plan']['load_percent']:.1f} %); {r['lost']} Raw frames lost; "
         f"{r['wall_captured_s']:.1f} s ({r['wall_captured_s'] / results[0]['wall_captured_s']:.2f}"
-        f"x) with candump capturing")
+        f"x) with candump capturing ({r['candump_dropped']} frames dropped for candump)")
     row(f"batch of {r['units']}: calibrated error at {args.orientations} orientations, worst unit",
         max(e), "deg", "the units' largest certificate p95 (upper bound)", r["p95_high"],
         max(e) / r["p95_high"] if r["p95_high"] else None, "", None,

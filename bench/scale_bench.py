@@ -6,17 +6,18 @@ Run (from the repository root, after a build):
 The binaries come from --bin-dir, else $INCLINO_BIN_DIR, else build/bin.
 
 Per node count N, in one run: N inclino-device processes on vcan0 (simulated sensor, each its own
---store, --node 1..N, --sim-seed n; default periods: Tilt 10 ms, Accel 100 ms, heartbeat
-1000 ms), all streaming before the window opens. In the window (--seconds, default 10): a
-`candump -L vcan0` capture, `inclino-gateway monitor --can vcan0 --json` (it watches every node in
-one process: one socket, one loop; its CPU is utime + stime from /proc/PID/stat per wall second),
-the devices' CPU the same way, and the interface's tx_packets (every frame sent, the kernel's
-count). After it: `inclino-gateway decode --log CAPTURE --stats --json` gives frames/s, bit/s
-(worst-case stuffing and none, docs/benchmarks-scale.md) and each node's Tilt rate and E2E lost
-frames; `decode --json` of the capture is timed for the throughput. Prints one table; asserts
-nothing (exit 1 only when a count's capture holds no frame). vcan has no bit rate: the load is
-computed from the frames, not measured on a wire. Under scripts/with-vcan on a kernel without
-vcan this runs in a 2-vCPU QEMU TCG guest: CPU figures include the emulation."""
+--store, --node 1..N, --sim-seed n; default periods: Tilt 10 ms, Accel 100 ms, heartbeat 1000 ms),
+all streaming before the window opens. In the window (--seconds, default 10): a `candump -L -d -r
+8MiB vcan0` capture (the frames the kernel dropped for it are printed), `inclino-gateway monitor
+--can vcan0 --json` (it watches every node in one process: one socket, one loop; its CPU is utime +
+stime from /proc/PID/stat per wall second), the devices' CPU the same way, and the interface's
+tx_packets (every frame sent, the kernel's count). After it: `inclino-gateway decode --log CAPTURE
+--stats --json` gives frames/s, bit/s (worst-case stuffing and none, docs/benchmarks-scale.md) and
+each node's Tilt rate and E2E lost frames; `decode --json` of the capture is timed for the
+throughput. Prints one table; asserts nothing (exit 1 only when a count's capture holds no frame).
+vcan has no bit rate: the load is computed from the frames, not measured on a wire. Under
+scripts/with-vcan on a kernel without vcan this runs in a 2-vCPU QEMU TCG guest: CPU figures
+include the emulation."""
 
 import argparse
 import json
@@ -32,6 +33,7 @@ import can
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from bench_rows import row  # noqa: E402
+from vcan_lib import lib  # noqa: E402  (candump with a large buffer, its drop count)
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TICK = os.sysconf("SC_CLK_TCK")
@@ -101,7 +103,7 @@ def run_count(bin_dir, n, seconds, warm_s, work, min_frames=200_000):
         wait_all_tilt(range(1, n + 1), 60 + 5 * n, devs)
         time.sleep(warm_s)  # every stream at its period before the window opens
         with open(capture, "wb") as cf, open(mon_out, "wb") as mf:
-            cap = subprocess.Popen(["candump", "-L", IFACE], stdout=cf)
+            cap = lib.candump(cf, IFACE)
             mon = subprocess.Popen([gw, "monitor", "--can", IFACE, "--json"], stdout=mf,
                                    stderr=subprocess.DEVNULL)
             time.sleep(0.5)  # both sockets open (not a synchronisation of what is measured)
@@ -118,6 +120,7 @@ def run_count(bin_dir, n, seconds, warm_s, work, min_frames=200_000):
         for p in devs:
             stop(p)
     wall = t1 - t0
+    dump_dropped = lib.strip_dropcount(capture)
     st = json.loads(subprocess.run([gw, "decode", "--log", capture, "--stats", "--json"],
                                    check=True, capture_output=True, text=True).stdout)
     # Throughput: the capture repeated to >= 200,000 frames (a 10 s capture alone decodes in
@@ -156,7 +159,7 @@ def run_count(bin_dir, n, seconds, warm_s, work, min_frames=200_000):
         "tx_fps": (tx1 - tx0) / wall, "mon_cpu": (m1 - m0) / wall, "dev_cpu": (d1 - d0) / wall,
         "mon_lost": sum(mon_lost.values()), "decode_s": decode_s,
         "decode_fps": copies * st["frames"] / decode_s if decode_s > 0 else 0.0,
-        "copies": copies,
+        "copies": copies, "dump_dropped": dump_dropped,
     }
 
 
@@ -187,7 +190,8 @@ def main():
         for n in counts:
             r = run_count(a.bin_dir, n, seconds, warm, work, 0 if a.quick else 200_000)
             results.append(r)
-            print(f"{n} nodes: {r['frames']} frames captured in {r['wall']:.1f} s", file=sys.stderr)
+            print(f"{n} nodes: {r['frames']} frames captured in {r['wall']:.1f} s "
+                  f"({r['dump_dropped']} dropped for candump)", file=sys.stderr)
     finally:
         shutil.rmtree(work, ignore_errors=True)
     print(f"Scale on {IFACE}, default periods (Tilt 10 ms, Accel 100 ms, heartbeat 1000 ms), "
@@ -214,7 +218,8 @@ def main():
         row(f"bus with {r['n']} simulated nodes, default periods", r["fps"], "frames/s",
             "250 kbit/s bus, worst-case stuffing", None, None, "", None,
             f"{l2['worst'] or 0:.1f} % of 250 kbit/s; monitor CPU {100 * r['mon_cpu']:.1f} %; "
-            f"E2E lost {r['lost']}; decode {r['decode_fps']:,.0f} frames/s")
+            f"E2E lost {r['lost']}; decode {r['decode_fps']:,.0f} frames/s; "
+            f"{r['dump_dropped']} frames dropped for candump")
     print("CPU: utime + stime per wall second, % of one vCPU (devices: all N together). decode: "
           "`decode --json` of the capture repeated to >= 200,000 frames, process start included; x "
           "bus = its frames/s over the capture's frames/s. Computed: N x (110 x 135 + 65) bit/s "

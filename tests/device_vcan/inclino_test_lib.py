@@ -376,3 +376,53 @@ def take_per_node(bus_, nodes, count, timeout_s=60.0):
         if m is not None and m.arbitration_id in want and len(got[want[m.arbitration_id]]) < count:
             got[want[m.arbitration_id]].append(m)
     return got
+
+
+# candump's receive buffer: the kernel's default (~200 kB) holds about 280 frames, and a guest
+# busy with sixteen emulated devices leaves candump unscheduled for longer than that at 1000+
+# frames/s. Measured in the guest (`candump -L -d` stopped with SIGSTOP while cangen sent 20 000
+# frames): 19 722 dropped with the default buffer, none with 8 MiB (-r; candump sets it with
+# SO_RCVBUFFORCE as root).
+CANDUMP_RCVBUF = 8 << 20
+
+
+def candump(out_file, iface="vcan0"):
+    """can-utils `candump -L` of every frame on iface into out_file (an open binary file), with
+    an 8 MiB receive buffer and -d, which writes a DROPCOUNT line whenever the kernel dropped
+    frames for it: read_candump() counts them, so a capture that lost frames is known."""
+    return subprocess.Popen(["candump", "-L", "-d", "-r", str(CANDUMP_RCVBUF), iface],
+                            stdout=out_file)
+
+
+def _total_drops(line):
+    """N of a candump -d line "DROPCOUNT: dropped n CAN frames on 'x' socket (total drops N)"."""
+    return int(line.rsplit("total drops", 1)[1].strip(" )\n"))
+
+
+def read_candump(path):
+    """(frames, dropped) of a candump() log: frames as (time_s, can_id, data hex) in order, and
+    the frames the kernel dropped for candump (its last "total drops N" line; 0 without one)."""
+    frames, dropped = [], 0
+    with open(path) as f:
+        for line in f:
+            if line.startswith("DROPCOUNT:"):
+                dropped = _total_drops(line)
+                continue
+            stamp, _, frame = line.split()
+            cid, data = frame.split("#")
+            frames.append((float(stamp.strip("()")), int(cid, 16), data))
+    return frames, dropped
+
+
+def strip_dropcount(path):
+    """Removes candump()'s DROPCOUNT lines from the log at path (so that any candump reader can
+    replay it) and returns the frames dropped (as read_candump)."""
+    with open(path) as f:
+        lines = f.readlines()
+    dropped = 0
+    for line in lines:
+        if line.startswith("DROPCOUNT:"):
+            dropped = _total_drops(line)
+    with open(path, "w") as f:
+        f.writelines(x for x in lines if not x.startswith("DROPCOUNT:"))
+    return dropped

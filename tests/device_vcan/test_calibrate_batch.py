@@ -65,7 +65,7 @@ class CalibrateBatchTest(unittest.TestCase):
         dump_path = os.path.join(devs[21].dir, "bus.log")
         dump_file = open(dump_path, "wb")
         self.addCleanup(dump_file.close)
-        dump = subprocess.Popen(["candump", "-L", "vcan0"], stdout=dump_file)
+        dump = lib.candump(dump_file)
         self.addCleanup(lambda: (dump.terminate(), dump.wait(timeout=10)))
         # A 125 kbit/s bus at <= 40 %: four units need Raw every 2nd sample (gateway/bus_plan.hpp:
         # 4 * (100 * 135 + 65 + 12 * 135) = 60740 bit/s = 48.6 % at divider 1; 33740 = 27.0 % at 2).
@@ -143,12 +143,9 @@ class CalibrateBatchTest(unittest.TestCase):
             self.assertEqual(solve.returncode, 0, solve.stderr)
         dump.terminate()
         dump.wait(timeout=10)
-        frames = []
-        with open(dump_path) as f:
-            for line in f:
-                stamp, _, frame = line.split()
-                cid, data = frame.split("#")
-                frames.append((float(stamp.strip("()")), int(cid, 16), data))
+        frames, dropped = lib.read_candump(dump_path)
+        # Every frame seen: an absent Tilt below means none was sent, not one candump lost.
+        self.assertEqual(dropped, 0, "candump lost frames")
         raw = [t for t, cid, _ in frames if cid == 0x395]
         self.assertGreater(len(raw), 100, "candump saw too few Raw frames of unit 21")
         # The pause holds from unit 21's answer to the write 0x2200:6 = 3 (SDO response 0x595,

@@ -167,6 +167,19 @@ def unit_steps(result):
     return steps
 
 
+def print_turns(results):
+    """The table's turns of each larger batch: when the units came (ms after each one's start),
+    the first, the median and the last, and which unit was last: the one the batch waited for."""
+    for r in results:
+        if r["units"] < 2:
+            continue
+        print(f"table turns of {r['units']}: arrived ms (first / median / last, last node)")
+        for k, turn in enumerate(zip(*r["turns"].values())):
+            at = sorted((t["arrived_ms"], node) for node, t in zip(r["turns"], turn))
+            print(f"  {k + 1} {turn[0]['step']:<20} {at[0][0]:6d} / {at[len(at) // 2][0]:6d} / "
+                  f"{at[-1][0]:6d} (node {at[-1][1]})")
+
+
 def print_steps(results):
     """Where the time goes: per step, one unit's ms beside the median and the slowest unit of
     each larger batch, and the wall time outside the units' runs (gateway start, reports)."""
@@ -280,6 +293,8 @@ def run_batch(n):
                 "errors": errors,
                 "durations": [u["result"]["duration_s"] for u in batch["units"]],
                 "steps": [unit_steps(u["result"]) for u in batch["units"]],
+                "turns": {u["node"]: u["result"]["timings"].get("turns", [])
+                          for u in batch["units"]},
                 # the wall time outside the units' runs: the gateway's start to the batch's
                 # start, the batch's span beyond its slowest unit (threads starting, each unit's
                 # report after its total_ms), the batch files and the exit
@@ -315,6 +330,7 @@ for r in results:
           f"{statistics.median(e):7.4f} "
           f"{r['p95_high']:9.4f} {r['vs_own_cert']:12.2f} {r['candump_dropped']:9d}")
 print_steps(results)
+print_turns(results)
 for r in results:
     for what, c, w in (("", r["cpu"], r["wall_s"]),
                        (" (captured)", r["cpu_captured"], r["wall_captured_s"])):

@@ -1,7 +1,8 @@
 // `calibrate`: the remote six-position calibration of one device over CAN, as one object whose
 // steps run() takes in order (gateway/cmd_calibrate.cpp):
-//   1 find the node (heartbeat, 0x1000), read identity, current parameters, mounting (0x2103),
-//     temperature compensation (0x2102) and filter (0x2002)
+//   1 find the node (heartbeat, 0x1000), read identity and mounting (0x2103); the current
+//     parameters, temperature compensation (0x2102) and filter (0x2002) are read while the faces
+//     settle and capture (calibration_current.cpp)
 //   2 unlock (0x2300), start the session (0x2200:1 = 1, needs the unlock; a failed start relocks),
 //     read its token (0x2200:2), receive Raw; the keep-alive writes the token to 0x2200:2 every
 //     second (only the owner's keep-alives feed the device's 5 s session watchdog)
@@ -170,6 +171,12 @@ class Calibration {
   int verify_positions(double predicted_deg, std::vector<VerifyResult>& out);
   // report.html and report.svg in --out DIR (nothing without --out).
   void write_report(const std::vector<PositionResidual>& rows);
+  // --- the current settings (calibration_current.cpp) ---
+  // Step 1's reads that the capture does not need (the parameters and their CRC, compensation,
+  // filter): the next one (all that remain with `all`). True when one went or none remains;
+  // false on a failed read (failure_ set).
+  bool read_current(bool all);
+  bool current_read() const { return current_reads_ == kCurrentReads; }
   // --- the record (calibration_record.cpp) ---
   // Writes the traceability record 0x2101:9..15 and result.json's "record"; 0 or the exit
   // status of the failure.
@@ -219,6 +226,13 @@ class Calibration {
   int mapping_ = 0;                                         // 0x2103:6
   Eigen::Matrix3d rotation_ = Eigen::Matrix3d::Identity();  // 0x2103:3..5
   int filter_window_ = 10;                                  // 0x2002
+  // The device's settings before the calibration (read_current): 12 + 1 + 7 + 1 reads.
+  static constexpr int kCurrentReads = 21;
+  int current_reads_ = 0;
+  bool current_read_failed_ = false;  // a failed read_current() during the capture
+  calib::Params12 old_params_{};
+  std::uint32_t crc_before_ = 0;
+  std::array<std::int32_t, 7> compensation_{};  // 0x2102:1..7 as the device holds them
   int accel_every_ = 0;      // snapshots: every n-th Accel frame (0: 0x2020 over SDO)
   int raw_divider_now_ = 1;  // 0x2200:5 as last written (after a batch's capture: 100)
   bool tilt_on_ = true, accel_on_ = true;  // 0x2200:6 as last written (a batch pauses both)

@@ -47,6 +47,11 @@ std::int64_t BatchLink::pace() {
   return wait_for_budget([&](std::int64_t now_ms) { return budget_.admit(2, now_ms); });
 }
 
+bool BatchLink::has_room(int frames) {
+  std::lock_guard lock(budget_mutex_);
+  return budget_.frames_allowed(calibrate_mono_ms()) >= frames;
+}
+
 void BatchLink::set_streams(int node, double bits_per_s) {
   (void)wait_for_budget(
       [&](std::int64_t now_ms) { return budget_.set_streams(node, bits_per_s, now_ms); });

@@ -31,6 +31,9 @@ class BatchLink {
   BatchLink(const std::vector<int>& nodes, bool tty, double limit_bits_per_s);
   // Before an SDO request: waits until the budget has room for it and its answer; the ms waited.
   std::int64_t pace();
+  // True when the budget has room now for `frames` more SDO frames (work that can wait for a
+  // quieter moment asks first; the request itself still goes through pace()).
+  bool has_room(int frames);
   // From now on `node`'s continuous streams take bits_per_s (0: its session is over); a rise
   // waits until the budget has room for it (call it before the request that raises them).
   void set_streams(int node, double bits_per_s);

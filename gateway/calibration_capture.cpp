@@ -10,6 +10,7 @@
 #include "calib/mounting.hpp"
 #include "crypto/raw_mac.hpp"
 #include "gateway/calibration.hpp"
+#include "gateway/calibration_batch.hpp"
 #include "gateway/commands.hpp"
 #include "gateway/rig.hpp"
 #include "protocol/candump.hpp"
@@ -153,6 +154,18 @@ bool Calibration::capture_until(std::optional<calib::Position> face, int timeout
     if (interrupted()) return false;
     // Keeps the session and the unlock alive, and checks the device is still in session.
     if (!keep_alive()) return false;
+    // Step 1's remaining reads, one a frame, while the face settles or its capture is less than
+    // half done, and in a batch only when the SDO budget has room at once: the frames of the
+    // capture are not kept waiting, and the face end's requests find the budget's second free.
+    if (const auto& now = ctl_->status();
+        !current_read() &&
+        (now.state == CaptureState::kWaiting ||
+         (now.state == CaptureState::kCapturing && now.progress < 0.5)) &&
+        (batch_ == nullptr || batch_->has_room(2)))
+      if (!read_current(false)) {
+        current_read_failed_ = true;
+        return false;
+      }
     const auto s = pump(100);
     if (!s) continue;
     if (s->state == CaptureState::kCapturing && previous != CaptureState::kCapturing) {
@@ -226,7 +239,8 @@ int Calibration::capture_round(int round, std::optional<double> rig_temperature_
       if (!capture_until(calib::sensor_face(mapping_, p), 30000)) {
         // Still on another face than the rig's: the mounting is not what the device is told.
         const auto seen = ctl_->status().face;
-        if (seen && *seen != calib::sensor_face(mapping_, p) && ctl_->status().still)
+        if (!current_read_failed_ && seen && *seen != calib::sensor_face(mapping_, p) &&
+            ctl_->status().still)
           failure_.second += "; the device reads face " + housing_name(*seen) +
                              " where the rig put it on " + std::string(calib::position_name(p)) +
                              ": is the mounting 0x2103:1 right (now " +
@@ -251,7 +265,8 @@ int Calibration::capture_round(int round, std::optional<double> rig_temperature_
   }
   if (interrupted()) return fail(step, "interrupted (Ctrl-C)", kExitInterrupted);
   if (ctl_->status().state != CaptureState::kComplete)
-    return fail(failure_.first.empty() ? step : failure_.first, failure_.second, kExitFailed);
+    return fail(failure_.first.empty() ? step : failure_.first, failure_.second,
+                current_read_failed_ ? kExitBus : kExitFailed);
   mean_temperature_c.reset();
   if (face_temperatures_c_.size() == calib::kPositionCount) {
     double sum = 0;

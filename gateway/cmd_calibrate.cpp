@@ -9,6 +9,7 @@
 #include <cstdarg>
 #include <cstdio>
 #include <filesystem>
+#include <future>
 #include <iostream>
 #include <numbers>
 
@@ -78,8 +79,14 @@ void Calibration::show_state(const std::string& text) {
 void Calibration::table_turn(const char* step_key) {
   if (batch_ == nullptr) return;
   lap(step_key);
+  const auto arrived_ms = calibrate_mono_ms();
   batch_->table_turn();
   lap("table_wait_ms");
+  // When this unit came to the table and how long it waited there: the last to come (waited
+  // about 0) is the one the batch waited for.
+  timings_["turns"].push_back({{"step", step_key},
+                               {"arrived_ms", arrived_ms - start_ms_},
+                               {"waited_ms", calibrate_mono_ms() - arrived_ms}});
 }
 
 void Calibration::report_streams(bool in_session) {
@@ -204,7 +211,7 @@ int Calibration::run() {
     return fail("find node", "node " + std::to_string(o_.node) + " did not become operational",
                 kExitBus);
   if (started) say("calibrate: node %d was pre-operational; started it (NMT start)\n", o_.node);
-  std::uint32_t device_type = 0, serial = 0, revision = 0, crc_before = 0;
+  std::uint32_t device_type = 0, serial = 0, revision = 0;
   if (!sdo_ok(sdo_->read(0x1000, 0, device_type), "identity") ||
       !sdo_ok(sdo_->read(0x1018, 4, serial), "identity") ||
       !sdo_ok(sdo_->read(0x1018, 3, revision), "identity"))
@@ -215,18 +222,8 @@ int Calibration::run() {
                     " is not an inclinometer (0x0000019A)",
                 kExitBus);
   result_["identity"] = {{"device_type", device_type}, {"serial", serial}, {"revision", revision}};
-  calib::Params12 old_params{};
-  for (std::uint8_t i = 0; i < 12; ++i) {
-    float f = 0;
-    if (!sdo_ok(sdo_->read_float(0x2100, static_cast<std::uint8_t>(i + 1), f), "read parameters"))
-      return fail(failure_.first, failure_.second, kExitBus);
-    old_params[i] = f;
-  }
-  if (!sdo_ok(sdo_->read(0x2100, 13, crc_before), "read parameters"))
-    return fail(failure_.first, failure_.second, kExitBus);
-  const calib::Matrix43 X_before = calib::from_params(old_params);
-  say("calibrate: node %d, serial %u, parameters CRC-32 0x%08X\n", o_.node, serial, crc_before);
-  // How the device turns raw samples into its reading: mounting, compensation, filter.
+  say("calibrate: node %d, serial %u\n", o_.node, serial);
+  // How the device turns raw samples into its reading: mounting (the rest while capturing).
   std::uint32_t v = 0;
   if (!sdo_ok(sdo_->read(0x2103, 6, v), "read mounting"))
     return fail(failure_.first, failure_.second, kExitBus);
@@ -238,15 +235,6 @@ int Calibration::run() {
     rotation_rad(i) = static_cast<std::int32_t>(v) * 1e-6;
   }
   rotation_ = calib::rotation_from_vector(rotation_rad);
-  std::array<std::int32_t, 7> compensation{};  // 0x2102:1..7 as the device holds them
-  for (std::uint8_t i = 0; i < 7; ++i) {
-    if (!sdo_ok(sdo_->read(0x2102, static_cast<std::uint8_t>(i + 1), v), "read compensation"))
-      return fail(failure_.first, failure_.second, kExitBus);
-    compensation[i] = i == 0 ? static_cast<std::int16_t>(v) : static_cast<std::int32_t>(v);
-  }
-  if (!sdo_ok(sdo_->read(0x2002, 0, v), "read filter"))
-    return fail(failure_.first, failure_.second, kExitBus);
-  filter_window_ = std::max<int>(1, static_cast<int>(v));
   result_["mounting"] = {{"mapping", mapping_}, {"name", calib::mapping_name(mapping_)}};
   if (mapping_ != calib::kMappingIdentity)
     say("calibrate: the sensor is mounted %s (0x2103:6): faces are named in housing "
@@ -297,6 +285,7 @@ int Calibration::run() {
   if (const int rc = capture_round(1, o_.temperature_c, t1); rc != 0) return rc;
   if (!o_.second_temperature_c)
     if (const int rc = slow_raw_after_capture(); rc != 0) return rc;
+  if (!read_current(true)) return fail(failure_.first, failure_.second, kExitBus);  // any left
   lap("capture_ms");
   result_["capture"] = {
       {"samples", ctl_->samples()},          {"lost_samples", ctl_->lost_samples()},
@@ -318,19 +307,32 @@ int Calibration::run() {
   const auto verdict = calib::assess(ctl_->capture(), sol, limits);
   calib::CertificateOptions co;
   co.fixture_tolerance_deg = o_.fixture_tolerance_deg;
-  const auto cert = calib::certify(ctl_->capture(), sol, verdict.placement, co);
-  const auto rows = residuals(ctl_->capture(), X_before, sol.fit.X);
+  // The certificate, most of this step's CPU (50 000 tilt evaluations), is computed beside the
+  // write, commit and compensation, which wait on the bus; the verification needs it first. It
+  // works on copies (a second temperature round replaces the capture).
+  auto certifying =
+      std::async(std::launch::async, [capture = ctl_->capture(), sol, placement = verdict.placement,
+                                      co] { return calib::certify(capture, sol, placement, co); });
+  std::optional<calib::Certificate> cert_done;
+  const auto certificate = [&]() -> const calib::Certificate& {
+    if (!cert_done) {
+      cert_done = certifying.get();
+      result_["certificate"] = certificate_json(*cert_done);
+      say("%s", certificate_text(*cert_done).c_str());
+    }
+    return *cert_done;
+  };
+  const auto rows = residuals(ctl_->capture(), calib::from_params(old_params_), sol.fit.X);
   result_["residuals"] = residuals_json(rows);
   result_["quality"] = {{"condition_number", sol.fit.condition_number},
                         {"rms_residual_mg", sol.rms_residual_mg}};
   result_["placement"] = placement_json(verdict.placement);
   result_["max_placement_deg"] = o_.max_placement_deg;
-  result_["certificate"] = certificate_json(cert);
-  say("\n%s%s", placement_text(verdict.placement, o_.max_placement_deg).c_str(),
-      certificate_text(cert).c_str());
+  say("\n%s", placement_text(verdict.placement, o_.max_placement_deg).c_str());
   result_["verdict"] = verdict_json(verdict);
   lap("solve_ms");
   if (!verdict.fit()) {
+    certificate();  // the refused calibration's report shows it too
     const std::string why = verdict_text(verdict);
     result_["failed_step"] = "fitness";
     result_["error"] = "the calibration is refused:" + why;
@@ -419,23 +421,25 @@ int Calibration::run() {
   // 5b. Temperature compensation: referred to this capture's temperature, the slopes from the
   // fit or kept (they belong to the part, the reference to the calibration).
   if (t1) {
-    compensation[0] = static_cast<std::int32_t>(std::lround(*t1 * 100.0));
+    compensation_[0] = static_cast<std::int32_t>(std::lround(*t1 * 100.0));
     if (thermal)
       for (int i = 0; i < 3; ++i) {
-        compensation[static_cast<std::size_t>(1 + i)] =
+        compensation_[static_cast<std::size_t>(1 + i)] =
             static_cast<std::int32_t>(std::lround(thermal->model.offset_lsb_per_c(i) * 1e6));
-        compensation[static_cast<std::size_t>(4 + i)] =
+        compensation_[static_cast<std::size_t>(4 + i)] =
             static_cast<std::int32_t>(std::lround(thermal->model.gain_per_c(i) * 1e9));
       }
     for (std::uint8_t i = 0; i < 7; ++i)
       if (!sdo_ok(sdo_->write(0x2102, static_cast<std::uint8_t>(i + 1),
-                              static_cast<std::uint32_t>(compensation[i]), i == 0 ? 2 : 4),
+                              static_cast<std::uint32_t>(compensation_[i]), i == 0 ? 2 : 4),
                   "write compensation"))
         return fail(failure_.first, failure_.second, kExitFailed);
-    result_["compensation"] = compensation;
+    result_["compensation"] = compensation_;
   }
 
   lap("compensation_ms");
+  const calib::Certificate& cert = certificate();
+  lap("solve_ms");  // the certificate's wait, if it was not done yet
   // 5c. Verification positions, on the committed calibration.
   show_state("verification positions");
   std::vector<VerifyResult> checks;
@@ -526,9 +530,9 @@ int Calibration::run() {
   result_["timings"] = timings_;
 
   // 6. Report.
-  show_state(fmt::format("stored, CRC-32 0x{:08X} (was 0x{:08X}), p95 {:.3f} deg", crc, crc_before,
+  show_state(fmt::format("stored, CRC-32 0x{:08X} (was 0x{:08X}), p95 {:.3f} deg", crc, crc_before_,
                          cert.p95_deg));
-  say("\ncalibrate: stored, CRC-32 0x%08X (was 0x%08X)\n", crc, crc_before);
+  say("\ncalibrate: stored, CRC-32 0x%08X (was 0x%08X)\n", crc, crc_before_);
   say("%-8s %8s  %-28s %-28s %10s %10s\n", "position", "samples", "residual before x,y,z mg",
       "residual after x,y,z mg", "|g| before", "|g| after");
   for (const auto& r : rows)

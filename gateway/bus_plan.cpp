@@ -3,6 +3,7 @@
 
 #include <array>
 #include <cmath>
+#include <optional>
 
 #include "protocol/bus_load.hpp"
 
@@ -51,12 +52,15 @@ BusPlan bus_of(const BusPlanInput& in, int raw_divider, bool quiet) {
 
 BusPlan plan_bus(const BusPlanInput& in) {
   const bool quiet = in.units > 1;
-  BusPlan plan;
+  const double limit_bits_per_s = in.bit_rate_bps * in.max_load_percent / 100.0;
+  std::optional<BusPlan> first_fit;
   for (int divider = 1; divider <= 100; ++divider) {
-    plan = bus_of(in, divider, quiet);
-    if (plan.fits) break;
+    const BusPlan plan = bus_of(in, divider, quiet);
+    if (!plan.fits) continue;
+    if (plan.stream_bits_per_s <= kMinSdoShare * limit_bits_per_s) return plan;
+    if (!first_fit) first_fit = plan;
   }
-  return plan;
+  return first_fit ? *first_fit : bus_of(in, 100, quiet);
 }
 
 }  // namespace inclino::gateway

@@ -14,14 +14,24 @@
 // capture_s) of them): its SDO is 2 + 20 * ceil(1 / capture_s) frames a unit; over a whole face
 // the mean is 2 + 20 / capture_s. The plan must fit the busiest second; the SDO budget of the
 // batch (gateway/sdo_budget.hpp) holds every second to the limit whatever the units send.
-// The Alarm TPDO (on change only, a few frames per face) and EMCY are left out: the limit's
-// margin covers them.
+// The Alarm TPDO (on change only: at most 2 frames a unit in a second, at a table turn) and EMCY
+// are left out here; the SDO budget keeps 3 frames a unit in reserve for them and for a stream's
+// frame at a window's edge.
 //
 // The plan: a batch of more than one unit pauses Tilt and Accel (nobody reads them on a fixture);
-// the Raw divider is the smallest 1..100 that keeps the load at or under the limit.
+// the Raw divider is the smallest 1..100 that keeps the load at or under the limit and whose
+// streams leave at least half of the limit (kMinSdoShare) to SDO; when none leaves that much,
+// the smallest that fits. The SDO of a batch comes in bursts, all units at once (every face end,
+// the rig's moves, the writes and commits after the last face): with the streams taking
+// nearly all of the limit the SDO budget makes those bursts wait a second, and the table with
+// them (sixteen units at 250 kbit/s: divider 2 leaves 66 kbit/s, divider 3 102 kbit/s; measured
+// on 2026-12-18, bench/batch_bench.py: 20.6-21.3 s at 2, 20.1 s at 3).
 #pragma once
 
 namespace inclino::gateway {
+
+// The share of the load limit the plan leaves to SDO beside the streams, when it can.
+inline constexpr double kMinSdoShare = 0.5;
 
 struct BusPlanInput {
   int units = 1;

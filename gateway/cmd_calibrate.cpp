@@ -108,8 +108,8 @@ void Calibration::write_report(const std::vector<PositionResidual>& rows) {
 
 int Calibration::slow_raw_after_capture() {
   // A batch's units need no Raw after their last capture: one frame a second. Slowed before the
-  // solve, the streams have left the SDO budget's window by the time sixteen units write,
-  // commit and verify at once.
+  // solve, the fast streams are mostly out of the SDO budget's windows (it integrates them) by
+  // the time sixteen units write, commit and verify at once.
   if (!o_.quiet) return 0;
   if (!sdo_ok(sdo_->write(0x2200, 5, 100, 1), "slow the Raw stream after the capture"))
     return fail(failure_.first, failure_.second, kExitBus);

@@ -107,11 +107,13 @@ class CalibrateBatchTest(unittest.TestCase):
                 self.assertEqual(json.load(f)["crc32"], r["crc32"])
         self.assertEqual(units[24]["result"]["failed_step"], "unlock")
         self.assertEqual(self.crc(24), before[24])
-        # Killed at its first face's end: the capture, its Raw-window check or the next rig move
-        # fails (whichever the gateway was at when the process died).
-        self.assertRegex(units[23]["result"]["failed_step"], r"capture|Raw window|rig")
+        # Killed at its first face's end: the capture, its Raw-window check, the next rig move or
+        # a read of its current settings (they go during the first faces) fails, whichever the
+        # gateway was at when the process died.
+        self.assertRegex(units[23]["result"]["failed_step"],
+                         r"capture|Raw window|rig|read (parameters|compensation|filter)")
         self.assertRegex(text, r"node  23: FAILED at (capture|close the Raw window|read the Raw|"
-                               r"rig)")
+                               r"rig|read parameters|read compensation|read filter)")
         self.assertRegex(text, r"node  24: FAILED at unlock")
         # The JUnit XML as line software reads it (junitparser, an independent reader): one case
         # per unit; the refused unlock a failure, the unplugged unit an error (no verdict).
@@ -149,6 +151,17 @@ class CalibrateBatchTest(unittest.TestCase):
         self.assertEqual(dropped, 0, "candump lost frames")
         raw = [t for t, cid, _ in frames if cid == 0x395]
         self.assertGreater(len(raw), 100, "candump saw too few Raw frames of unit 21")
+        # The find step reads identity and mounting only: unit 21's parameters (0x2100:1..13),
+        # compensation (0x2102:1..7) and filter (0x2002) are read once its session streams Raw
+        # (SDO upload requests 0x615, 40 <index LE> <sub>), all 21 before the first write of the
+        # new parameters (0x2100:1, 23 00 21 01; the commit's check reads 0x2100:13 again).
+        first_write = min(t for t, cid, data in frames
+                          if cid == 0x615 and data.startswith("23002101"))
+        reads = [(t, data[2:8]) for t, cid, data in frames
+                 if cid == 0x615 and data[:2] == "40" and data[2:6] in ("0021", "0221", "0220")
+                 and t < first_write]
+        self.assertEqual(len({d for _, d in reads}), 21, reads)
+        self.assertGreater(min(t for t, _ in reads), raw[0])
         # The pause holds from unit 21's answer to the write 0x2200:6 = 3 (SDO response 0x595,
         # 60 00 22 06), which follows the session's start and its first Raw frames.
         paused = [t for t, cid, data in frames if cid == 0x595 and data.startswith("60002206")]

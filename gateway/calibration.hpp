@@ -29,6 +29,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <fstream>
+#include <future>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -38,6 +39,7 @@
 #include <vector>
 
 #include "bus/socketcan.hpp"
+#include "calib/certificate.hpp"
 #include "calib/positions.hpp"
 #include "calib/validate.hpp"
 #include "crypto/secret.hpp"
@@ -120,6 +122,9 @@ class Calibration {
   // accel_on_), or none once its session is over.
   void report_streams(bool in_session);
   int fail(const std::string& step, const std::string& why, int code);
+  // The certificate being computed beside the write and commit (cmd_calibrate.cpp): waits for
+  // it the first time, puts it into result.json and the log, and returns it.
+  const calib::Certificate& certificate();
   // In a batch (o_.quiet): Raw down to 1 Hz once the last face is captured; 0 or the exit status.
   int slow_raw_after_capture();
   // True when Ctrl-C was pressed: the caller fails the step (nothing is written after it).
@@ -226,6 +231,8 @@ class Calibration {
   int mapping_ = 0;                                         // 0x2103:6
   Eigen::Matrix3d rotation_ = Eigen::Matrix3d::Identity();  // 0x2103:3..5
   int filter_window_ = 10;                                  // 0x2002
+  std::future<calib::Certificate> certifying_;
+  std::optional<calib::Certificate> certificate_;
   // The device's settings before the calibration (read_current): 12 + 1 + 7 + 1 reads.
   static constexpr int kCurrentReads = 21;
   int current_reads_ = 0;

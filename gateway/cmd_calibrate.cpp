@@ -118,7 +118,18 @@ int Calibration::slow_raw_after_capture() {
   return 0;
 }
 
+const calib::Certificate& Calibration::certificate() {
+  if (!certificate_) {
+    certificate_ = certifying_.get();
+    result_["certificate"] = certificate_json(*certificate_);
+    say("%s", certificate_text(*certificate_).c_str());
+  }
+  return *certificate_;
+}
+
 int Calibration::fail(const std::string& step, const std::string& why, int code) {
+  // A failure after the solve keeps the certificate in result.json, as one before it never had.
+  if (certifying_.valid()) certificate();
   // After Ctrl-C whichever step stopped (a wait that gave up, a transfer cut short) stopped
   // because of it: the exit status says interrupted.
   if (interrupted()) code = kExitInterrupted;
@@ -310,18 +321,9 @@ int Calibration::run() {
   // The certificate, most of this step's CPU (50 000 tilt evaluations), is computed beside the
   // write, commit and compensation, which wait on the bus; the verification needs it first. It
   // works on copies (a second temperature round replaces the capture).
-  auto certifying =
+  certifying_ =
       std::async(std::launch::async, [capture = ctl_->capture(), sol, placement = verdict.placement,
                                       co] { return calib::certify(capture, sol, placement, co); });
-  std::optional<calib::Certificate> cert_done;
-  const auto certificate = [&]() -> const calib::Certificate& {
-    if (!cert_done) {
-      cert_done = certifying.get();
-      result_["certificate"] = certificate_json(*cert_done);
-      say("%s", certificate_text(*cert_done).c_str());
-    }
-    return *cert_done;
-  };
   const auto rows = residuals(ctl_->capture(), calib::from_params(old_params_), sol.fit.X);
   result_["residuals"] = residuals_json(rows);
   result_["quality"] = {{"condition_number", sol.fit.condition_number},

@@ -8,7 +8,8 @@
 //   Accel      1000 / accel_period_ms unless paused     8 bytes   (0x2200:6 bit 1)
 //   heartbeat  1000 / heartbeat_ms                      1 byte
 //   SDO        keep-alive 2/s + 20 per face end        8 bytes   (close the Raw window 2, its
-//              48-byte report segmented 16: initiate 2 + 7 segments x 2, the temperature 2)
+//              48-byte report segmented 16: initiate 2 + 7 segments x 2, the temperature 2,
+//              read halfway through the capture and counted with its end)
 //   bits/s = units * sum(rate_i * bits_i),   load % = 100 * bits/s / bit rate
 // The units turn together, so the busiest second holds every unit's face end (ceil(1 /
 // capture_s) of them): its SDO is 2 + 20 * ceil(1 / capture_s) frames a unit; over a whole face

@@ -150,6 +150,10 @@ bool Calibration::capture_until(std::optional<calib::Position> face, int timeout
   const auto deadline = entered_ms + timeout_ms;
   const std::string target = face ? housing_name(*face) : "next";
   CaptureState previous = ctl_->status().state;
+  // The device's temperature for the face, read once its capture is half done: beside the
+  // capture, not after its end, where a batch's table waits (again when a capture restarts).
+  std::optional<double> capture_temperature_c;
+  bool temperature_read = false;
   while (calibrate_mono_ms() < deadline) {
     if (interrupted()) return false;
     // Keeps the session and the unlock alive, and checks the device is still in session.
@@ -171,10 +175,17 @@ bool Calibration::capture_until(std::optional<calib::Position> face, int timeout
     if (s->state == CaptureState::kCapturing && previous != CaptureState::kCapturing) {
       capture_start_ms_ = calibrate_mono_ms();
       capture_start_samples_ = ctl_->samples();
+      temperature_read = false;
     }
     previous = s->state;
     progress(*s, target);
-    if (!s->face_finished) continue;
+    if (!s->face_finished) {
+      if (s->state == CaptureState::kCapturing && s->progress >= 0.5 && !temperature_read) {
+        capture_temperature_c = read_temperature();
+        temperature_read = true;
+      }
+      continue;
+    }
     const auto finished_ms = calibrate_mono_ms();
     // The face just finished: the one captured last (the controller says which is done now).
     std::optional<calib::Position> finished;
@@ -185,7 +196,9 @@ bool Calibration::capture_until(std::optional<calib::Position> face, int timeout
     if (verdict < 0) return false;
     if (verdict == 0) continue;
     verified_[calib::index_of(*finished)] = true;
-    if (const auto t = read_temperature()) face_temperatures_c_.push_back(*t);
+    if (!temperature_read) capture_temperature_c = read_temperature();
+    if (capture_temperature_c) face_temperatures_c_.push_back(*capture_temperature_c);
+    temperature_read = false;  // the next face's (operator mode, or another face than `face`)
     timings_["faces"].push_back({{"round", round_},
                                  {"position", housing_name(*finished)},
                                  {"rig_ms", rig_ms_},

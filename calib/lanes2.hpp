@@ -77,6 +77,14 @@ inline double lane0(V2 a) {
 inline double lane1(V2 a) {
   return _mm_cvtsd_f64(_mm_unpackhi_pd(a.v, a.v));
 }
+// (lane 0, lane 0) and (lane 1, lane 1): splat(lane0(a)) and splat(lane1(a)) in one unpack (GCC
+// 12 builds splat(lane1(a)) as two, the lane's extraction and its splat).
+inline V2 broadcast0(V2 a) {
+  return {_mm_unpacklo_pd(a.v, a.v)};
+}
+inline V2 broadcast1(V2 a) {
+  return {_mm_unpackhi_pd(a.v, a.v)};
+}
 
 inline V2 operator+(V2 a, V2 b) {
   return {_mm_add_pd(a.v, b.v)};
@@ -200,6 +208,12 @@ inline double lane0(V2 a) {
 }
 inline double lane1(V2 a) {
   return a.v[1];
+}
+inline V2 broadcast0(V2 a) {
+  return splat(a.v[0]);
+}
+inline V2 broadcast1(V2 a) {
+  return splat(a.v[1]);
 }
 
 #define INCLINO_LANES_OP(R, op, T)                 \

@@ -31,6 +31,9 @@ class StillnessDetector {
   // after the previous one. Non-finite readings and dt_s <= 0 count as motion.
   // Inline: the device's pipeline calls it per sample (issue 14).
   void update(const Eigen::Vector3d& accel_g, double dt_s);
+  // update() for a caller whose dt_s is always finite and > 0 (the device's pipeline): the same
+  // state changes without the test of dt_s.
+  void update_valid_dt(const Eigen::Vector3d& accel_g, double dt_s);
   // True once quiet for min_still_s, until the dispersion exceeds motion_mg.
   bool still() const { return still_; }
   // Exponential RMS deviation from the exponential mean, in mg.
@@ -69,7 +72,17 @@ inline void StillnessDetector::restart_quiet() {
 
 // The equations are at the top of calib/stillness.cpp.
 INCLINO_ALWAYS_INLINE void StillnessDetector::update(const Eigen::Vector3d& a, double dt_s) {
-  if (!all_finite(a) || !(dt_s > 0.0) || !std::isfinite(dt_s)) [[unlikely]] {
+  if (!(dt_s > 0.0) || !std::isfinite(dt_s)) [[unlikely]] {
+    still_ = false;
+    restart_quiet();
+    return;
+  }
+  update_valid_dt(a, dt_s);
+}
+
+INCLINO_ALWAYS_INLINE void StillnessDetector::update_valid_dt(const Eigen::Vector3d& a,
+                                                              double dt_s) {
+  if (!all_finite(a)) [[unlikely]] {
     still_ = false;
     restart_quiet();
     return;

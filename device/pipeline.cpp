@@ -118,7 +118,7 @@ void Pipeline::configure(const DeviceConfig& config) {
     window_.assign(window, Eigen::Vector3d::Zero());
     window_size_ = window;
     window_pos_ = window_fill_ = 0;
-    window_fill_d_ = 0;
+    window_fill_d_ = {0, 0};
     window_sum_.setZero();
   }
   AlarmLimits limits;
@@ -133,7 +133,8 @@ Outputs Pipeline::process(const RawSample& sample, std::int64_t now_us) {
   // x and y on the two lanes of calib::lanes (each lane the scalar operation, bit for bit), z
   // alone, every sum in the order of the scalar (and Eigen's) expression.
   using calib::lanes::V2, calib::lanes::load, calib::lanes::splat, calib::lanes::lane0,
-      calib::lanes::lane1, calib::lanes::make, calib::lanes::constant, calib::lanes::bits;
+      calib::lanes::lane1, calib::lanes::make, calib::lanes::constant, calib::lanes::bits,
+      calib::lanes::broadcast0, calib::lanes::broadcast1;
   const auto pair = [](const std::array<double, 2>& p) {
     return calib::lanes::load_aligned(p.data());
   };
@@ -148,9 +149,9 @@ Outputs Pipeline::process(const RawSample& sample, std::int64_t now_us) {
   }
   // M ([r 1] X) as [r 1] XM (fold_mount), in calib::apply's order of operations.
   const double r0 = lane0(r_xy), r1 = lane1(r_xy);
-  V2 h_xy =
-      ((pair(xm_xy_[0]) * splat(r0) + pair(xm_xy_[1]) * splat(r1)) + pair(xm_xy_[2]) * splat(r_z)) +
-      pair(xm_xy_[3]);
+  V2 h_xy = ((pair(xm_xy_[0]) * broadcast0(r_xy) + pair(xm_xy_[1]) * broadcast1(r_xy)) +
+             pair(xm_xy_[2]) * splat(r_z)) +
+            pair(xm_xy_[3]);
   double h_z = ((XM_(0, 2) * r0 + XM_(1, 2) * r1) + XM_(2, 2) * r_z) + XM_(3, 2);
   const V2 d_xy = h_xy - h_xy;
   if (!calib::lanes::all(d_xy == splat(0.0)) || !(h_z - h_z == 0.0)) [[unlikely]] {
@@ -161,8 +162,8 @@ Outputs Pipeline::process(const RawSample& sample, std::int64_t now_us) {
   // a = R h in the order of Eigen's product (bit for bit): x, y as (R(i,0) h0 + R(i,1) h1) +
   // R(i,2) h2 on two lanes, z as R(2,0) h0 + (R(2,1) h1 + R(2,2) h2).
   const double h0 = lane0(h_xy), h1 = lane1(h_xy);
-  const V2 a_xy =
-      (pair(r_xy_[0]) * splat(h0) + pair(r_xy_[1]) * splat(h1)) + pair(r_xy_[2]) * splat(h_z);
+  const V2 a_xy = (pair(r_xy_[0]) * broadcast0(h_xy) + pair(r_xy_[1]) * broadcast1(h_xy)) +
+                  pair(r_xy_[2]) * splat(h_z);
   const double a_z = rotation_(2, 0) * h0 + (rotation_(2, 1) * h1 + rotation_(2, 2) * h_z);
 
   V2 g_xy;
@@ -184,7 +185,7 @@ Outputs Pipeline::process(const RawSample& sample, std::int64_t now_us) {
     slot[2] = a_z;
     if (window_fill_ < window_size_) [[unlikely]] {  // std::min(fill + 1, size)
       ++window_fill_;
-      window_fill_d_ = static_cast<double>(window_fill_);
+      window_fill_d_[0] = window_fill_d_[1] = static_cast<double>(window_fill_);
     }
     if (pos + 1 == window_size_) [[unlikely]] {
       window_pos_ = 0;
@@ -202,22 +203,28 @@ Outputs Pipeline::process(const RawSample& sample, std::int64_t now_us) {
     g_xy = sum_xy;
     g_z = sum_z;
     if (window_fill_ != 1) {
-      g_xy = g_xy / splat(window_fill_d_);
-      g_z = g_z / window_fill_d_;
+      g_xy = g_xy / pair(window_fill_d_);
+      g_z = g_z / window_fill_d_[0];
     }
   }
   // R^T g, as Eigen's product.
   const double g0 = lane0(g_xy), g1 = lane1(g_xy);
-  const V2 gh_xy =
-      (pair(rt_xy_[0]) * splat(g0) + pair(rt_xy_[1]) * splat(g1)) + pair(rt_xy_[2]) * splat(g_z);
+  const V2 gh_xy = (pair(rt_xy_[0]) * broadcast0(g_xy) + pair(rt_xy_[1]) * broadcast1(g_xy)) +
+                   pair(rt_xy_[2]) * splat(g_z);
   const double gh_z = (rotation_(0, 2) * g0 + rotation_(1, 2) * g1) + rotation_(2, 2) * g_z;
-  const Eigen::Vector3d a(lane0(a_xy), lane1(a_xy), a_z);
-  const Eigen::Vector3d g(g0, g1, g_z);
+  // a and g as Eigen vectors stored from the lanes (built from lane0 and lane1, GCC 12 takes the
+  // lanes apart and packs them again).
+  Eigen::Vector3d a, g;
+  calib::lanes::store(a.data(), a_xy);
+  a(2) = a_z;
+  calib::lanes::store(g.data(), g_xy);
+  g(2) = g_z;
 
   const double dt_s = have_last_ ? (now_us - last_us_) * 1e-6 : 0.01;
   last_us_ = now_us;
   have_last_ = true;
-  stillness_.update(a, dt_s > 0 ? dt_s : 1e-6);
+  // (now - last) 1e-6 is finite (|int64| < 2^63), so dt_s > 0 ? dt_s : 1e-6 is finite and > 0.
+  stillness_.update_valid_dt(a, dt_s > 0 ? dt_s : 1e-6);
 
   // The angles as (pitch, roll) lanes, from here on each lane the scalar operation.
   V2 tilt_deg;

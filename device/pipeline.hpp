@@ -88,7 +88,8 @@ class Pipeline {
   alignas(16) std::array<double, 2> offset_deg_xy_{};
   std::vector<Eigen::Vector3d> window_;
   std::size_t window_pos_ = 0, window_fill_ = 0, window_size_ = 1;
-  double window_fill_d_ = 0;  // window_fill_ as a double (the divisor)
+  // window_fill_ as a double in both lanes (the divisor, the memory operand of its division)
+  alignas(16) std::array<double, 2> window_fill_d_{};
   Eigen::Vector3d window_sum_ = Eigen::Vector3d::Zero();
   calib::StillnessDetector stillness_;
   TiltAlarm alarm_;

@@ -35,8 +35,10 @@ inline std::uint8_t e2e_crc_le(std::uint32_t can_id, std::uint64_t data_le) {
 
 // The alive counter runs 0..14 and wraps to 0 (15 is never sent).
 inline constexpr std::uint8_t kCounterModulo = 15;
-// The counter that follows `counter`.
+// The counter that follows `counter`: (counter + 1) mod 15, without the division for a counter
+// below 14 (every counter a sender keeps is 0..14: counter + 1 or 0).
 constexpr std::uint8_t next_counter(std::uint8_t counter) {
+  if (counter < kCounterModulo - 1) return static_cast<std::uint8_t>(counter + 1);
   return static_cast<std::uint8_t>((counter + 1) % kCounterModulo);
 }
 

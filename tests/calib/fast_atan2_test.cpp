@@ -236,6 +236,30 @@ TEST(CalibLanes, StoreLanesWritesEachLaneWhereItIsTold) {
   EXPECT_EQ(untouched, 7);
 }
 
+// broadcast0/1 copy one lane's bits to both (NaN payloads, -0 and denormals included): the bit
+// patterns of each lane compared with the input's.
+TEST(CalibLanes, BroadcastCopiesOneLanesBitsToBoth) {
+  const auto bits_of = [](double v) { return std::bit_cast<std::uint64_t>(v); };
+  const double v[] = {-1.25,
+                      0.0,
+                      -0.0,
+                      3.5e-310,
+                      std::bit_cast<double>(0x7ff4000000000123ull),
+                      std::bit_cast<double>(0xfff8000000000000ull),
+                      -1e308};
+  for (const double a : v)
+    for (const double b : v) {
+      const lanes::V2 x = lanes::make(a, b);
+      double lo[2], hi[2];
+      lanes::store(lo, lanes::broadcast0(x));
+      lanes::store(hi, lanes::broadcast1(x));
+      EXPECT_EQ(bits_of(lo[0]), bits_of(a));
+      EXPECT_EQ(bits_of(lo[1]), bits_of(a));
+      EXPECT_EQ(bits_of(hi[0]), bits_of(b));
+      EXPECT_EQ(bits_of(hi[1]), bits_of(b));
+    }
+}
+
 TEST(CalibLanes, TruncInt16x2IsTheCastOfEachLane) {
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> U(-32767.9, 32767.9);

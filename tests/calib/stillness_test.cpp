@@ -280,6 +280,45 @@ TEST(CalibStillness, DecisionsOnSquaresAreThoseOfTheSquareRoots) {
   EXPECT_GT(changes, 100);
 }
 
+// update_valid_dt (the pipeline's call, no test of dt) against the same reference for the dt a
+// caller may give it (finite, > 0: the ODR's, a changed one, the pipeline's 1e-6 floor).
+TEST(CalibStillness, UpdateWithValidDtIsTheReferenceForPositiveDt) {
+  std::mt19937_64 rng(2027);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int still_samples = 0, changes = 0;
+  for (int k = 0; k < 4; ++k) {
+    StillnessConfig c;
+    c.time_constant_s = 0.1 + 0.1 * k;
+    c.still_mg = 5.0 + 3.0 * k;
+    c.motion_mg = 1.8 * c.still_mg;
+    c.min_still_s = 0.1 * k;
+    c.jump_mg = (k % 2 == 1) ? 120.0 : 0.0;
+    StillnessDetector d(c);
+    SqrtReference ref{c};
+    Eigen::Vector3d g(0, 0, 1);
+    double noise_g = 0;
+    bool was_still = false;
+    for (int i = 0; i < 40000; ++i) {
+      if (i % 64 == 0) noise_g = 1e-3 * c.motion_mg * 1.5 * std::fabs(u(rng));
+      g += Eigen::Vector3d(u(rng), u(rng), u(rng)) * 2e-5;
+      if (i % 2503 == 0) g = Eigen::Vector3d(u(rng), u(rng), u(rng));
+      Eigen::Vector3d a = g + noise_g * Eigen::Vector3d(u(rng), u(rng), u(rng));
+      if (i % 6007 == 11) a(0) = INFINITY;
+      const double dt = (i % 331 == 0) ? 1e-6 : (i % 17 == 0 ? 0.013 : 0.01);
+      d.update_valid_dt(a, dt);
+      ref.update(a, dt);
+      ASSERT_EQ(d.still(), ref.still) << k << " " << i;
+      ASSERT_EQ(d.quiet_s(), ref.quiet_s) << k << " " << i;
+      ASSERT_EQ(d.dispersion_mg(), 1000.0 * std::sqrt(ref.v)) << k << " " << i;
+      still_samples += d.still() ? 1 : 0;
+      changes += d.still() != was_still ? 1 : 0;
+      was_still = d.still();
+    }
+  }
+  EXPECT_GT(still_samples, 5000);
+  EXPECT_GT(changes, 50);
+}
+
 // least_true (calib/exact_threshold.hpp), which gives the detector its thresholds on the squares:
 // each comparison of f(v) = 1000 sqrt(v) against the comparison itself at the threshold, its
 // neighbour doubles and random v of every magnitude, and two thresholds worked out by hand.

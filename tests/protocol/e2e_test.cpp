@@ -48,6 +48,20 @@ TEST(ProtoCounter, RunsZeroToFourteenAndWraps) {
   }
 }
 
+// Every byte, the ones a sender keeps (0..14) and the others: its successor mod 15, counted here
+// by subtracting 15 until it is below 15; and four worked out by hand.
+TEST(ProtoCounter, NextOfEveryByteIsItsSuccessorModuloFifteen) {
+  for (int c = 0; c < 256; ++c) {
+    int want = c + 1;
+    while (want >= 15) want -= 15;
+    EXPECT_EQ(next_counter(static_cast<std::uint8_t>(c)), want) << c;
+  }
+  EXPECT_EQ(next_counter(13), 14);
+  EXPECT_EQ(next_counter(14), 0);
+  EXPECT_EQ(next_counter(15), 1);   // 16 = 15 + 1
+  EXPECT_EQ(next_counter(255), 1);  // 256 = 17 * 15 + 1
+}
+
 CanFrame tilt(int node, std::uint8_t counter, double pitch = 1.0) {
   return encode_tilt(node, {pitch, 2.0, 0, counter});
 }

@@ -168,7 +168,7 @@ def unit_steps(result):
 
 
 def print_turns(results):
-    """The table's turns of each larger batch: when the units came (ms after each one's start),
+    """The table's turns of each larger batch: when the units came (ms after the batch's start),
     the first, the median and the last, and which unit was last: the one the batch waited for."""
     for r in results:
         if r["units"] < 2:

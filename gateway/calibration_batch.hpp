@@ -39,6 +39,8 @@ class BatchLink {
   void set_streams(int node, double bits_per_s);
   // The table turns: returns once every unit still running has called it (or left).
   void table_turn();
+  // When the batch started (calibrate_mono_ms): the units' table times count from it.
+  std::int64_t started_ms() const { return started_ms_; }
   // This unit is done with the table (its run ended): the others no longer wait for it.
   void leave();
   // The unit's line on the board.
@@ -52,6 +54,7 @@ class BatchLink {
   std::mutex table_mutex_;
   std::condition_variable table_cv_;
   std::size_t running_ = 0, arrived_ = 0, turn_ = 0;
+  const std::int64_t started_ms_ = calibrate_mono_ms();
   // Asks ask(now_ms) under the budget's lock until it answers 0 (admitted), sleeping the ms it
   // answers otherwise; the ms slept.
   template <class Ask>

@@ -79,14 +79,15 @@ void Calibration::show_state(const std::string& text) {
 void Calibration::table_turn(const char* step_key) {
   if (batch_ == nullptr) return;
   lap(step_key);
-  const auto arrived_ms = calibrate_mono_ms();
+  const auto arrived_ms = lap_ms_;  // the laps' clock: the waits add up to table_wait_ms
   batch_->table_turn();
   lap("table_wait_ms");
-  // When this unit came to the table and how long it waited there: the last to come (waited
-  // about 0) is the one the batch waited for.
+  // When this unit came to the table (from the batch's start, the same clock for every unit)
+  // and how long it waited there: the last to come (waited about 0) is the one the batch waited
+  // for.
   timings_["turns"].push_back({{"step", step_key},
-                               {"arrived_ms", arrived_ms - start_ms_},
-                               {"waited_ms", calibrate_mono_ms() - arrived_ms}});
+                               {"arrived_ms", arrived_ms - batch_->started_ms()},
+                               {"waited_ms", lap_ms_ - arrived_ms}});
 }
 
 void Calibration::report_streams(bool in_session) {

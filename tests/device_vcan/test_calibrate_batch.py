@@ -268,6 +268,18 @@ class CalibrateBatchTest(unittest.TestCase):
             self.assertEqual(sdo.read(0x1018, 4), serial)
             r = next(u["result"] for u in batch["units"] if u["node"] == node)
             self.assertEqual(sdo.read(0x2100, 13), r["crc32"])
+        # The table is a barrier, seen in result.json: at each of the six turns (one a face;
+        # --verify none) every unit came (arrived_ms, from the batch's start) before any left
+        # (arrived_ms + waited_ms), and the waits add up to the unit's table_wait_ms.
+        timings = [u["result"]["timings"] for u in batch["units"]]
+        self.assertEqual([[x["step"] for x in t["turns"]] for t in timings],
+                         [["capture_ms"] * 6] * 2)
+        for k in range(6):
+            came = [t["turns"][k]["arrived_ms"] for t in timings]
+            left = [t["turns"][k]["arrived_ms"] + t["turns"][k]["waited_ms"] for t in timings]
+            self.assertLessEqual(max(came), min(left), (k, came, left))
+        for t in timings:
+            self.assertEqual(sum(x["waited_ms"] for x in t["turns"]), t["table_wait_ms"], t)
 
 
 if __name__ == "__main__":

@@ -239,12 +239,41 @@ struct SqrtReference {
   }
 };
 
-// The square-free decisions (issue 14) against the reference: noise levels that cross both
-// thresholds, slow drifts, jumps, bad samples, several configurations; every sample's still()
-// and quiet time equal (quiet_s is a sum of the same dt in the same order).
+// Feeds `d` (through `update`) and the square-root reference the same samples: noise levels that
+// cross both thresholds, slow drifts, a jump every jump_every samples, bad samples (bad(i, a)),
+// dt from dt_of(i); every sample's still(), quiet time (a sum of the same dt in the same order)
+// and dispersion equal. Adds the still samples and the state changes to the counts.
+template <class Update, class Bad, class Dt>
+void against_reference(const StillnessConfig& c, std::mt19937_64& rng, int samples, int jump_every,
+                       Update update, Bad bad, Dt dt_of, int& still_samples, int& changes) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  StillnessDetector d(c);
+  SqrtReference ref{c};
+  Eigen::Vector3d g(0, 0, 1);
+  double noise_g = 0;
+  bool was_still = false;
+  for (int i = 0; i < samples; ++i) {
+    if (i % 64 == 0) noise_g = 1e-3 * c.motion_mg * 1.5 * std::fabs(u(rng));
+    g += Eigen::Vector3d(u(rng), u(rng), u(rng)) * 2e-5;
+    if (i % jump_every == 0) g = Eigen::Vector3d(u(rng), u(rng), u(rng));
+    Eigen::Vector3d a = g + noise_g * Eigen::Vector3d(u(rng), u(rng), u(rng));
+    bad(i, a);
+    const double dt = dt_of(i);
+    update(d, a, dt);
+    ref.update(a, dt);
+    ASSERT_EQ(d.still(), ref.still) << i;
+    ASSERT_EQ(d.quiet_s(), ref.quiet_s) << i;
+    ASSERT_EQ(d.dispersion_mg(), 1000.0 * std::sqrt(ref.v)) << i;
+    still_samples += d.still() ? 1 : 0;
+    changes += d.still() != was_still ? 1 : 0;
+    was_still = d.still();
+  }
+}
+
+// The square-free decisions (issue 14) against the reference, several configurations, with NaN
+// samples and zero dt.
 TEST(CalibStillness, DecisionsOnSquaresAreThoseOfTheSquareRoots) {
   std::mt19937_64 rng(2026);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
   int still_samples = 0, changes = 0;
   for (int k = 0; k < 6; ++k) {
     StillnessConfig c;
@@ -253,27 +282,15 @@ TEST(CalibStillness, DecisionsOnSquaresAreThoseOfTheSquareRoots) {
     c.motion_mg = 2.0 * c.still_mg;
     c.min_still_s = 0.05 * k;
     c.jump_mg = (k % 2 == 1) ? 100.0 : 0.0;
-    StillnessDetector d(c);
-    SqrtReference ref{c};
-    Eigen::Vector3d g(0, 0, 1);
-    double noise_g = 0;
-    bool was_still = false;
-    for (int i = 0; i < 60000; ++i) {
-      if (i % 64 == 0) noise_g = 1e-3 * c.motion_mg * 1.5 * std::fabs(u(rng));
-      g += Eigen::Vector3d(u(rng), u(rng), u(rng)) * 2e-5;
-      if (i % 3001 == 0) g = Eigen::Vector3d(u(rng), u(rng), u(rng));
-      Eigen::Vector3d a = g + noise_g * Eigen::Vector3d(u(rng), u(rng), u(rng));
-      if (i % 7919 == 11) a(2) = NAN;
-      const double dt = (i % 331 == 0) ? 0.0 : (i % 17 == 0 ? 0.013 : 0.01);
-      d.update(a, dt);
-      ref.update(a, dt);
-      ASSERT_EQ(d.still(), ref.still) << k << " " << i;
-      ASSERT_EQ(d.quiet_s(), ref.quiet_s) << k << " " << i;
-      ASSERT_EQ(d.dispersion_mg(), 1000.0 * std::sqrt(ref.v)) << k << " " << i;
-      still_samples += d.still() ? 1 : 0;
-      changes += d.still() != was_still ? 1 : 0;
-      was_still = d.still();
-    }
+    SCOPED_TRACE(k);
+    against_reference(
+        c, rng, 60000, 3001,
+        [](StillnessDetector& d, const Eigen::Vector3d& a, double dt) { d.update(a, dt); },
+        [](int i, Eigen::Vector3d& a) {
+          if (i % 7919 == 11) a(2) = NAN;
+        },
+        [](int i) { return (i % 331 == 0) ? 0.0 : (i % 17 == 0 ? 0.013 : 0.01); }, still_samples,
+        changes);
   }
   // The input exercised both states and the transitions, not one side only.
   EXPECT_GT(still_samples, 10000);
@@ -284,7 +301,6 @@ TEST(CalibStillness, DecisionsOnSquaresAreThoseOfTheSquareRoots) {
 // caller may give it (finite, > 0: the ODR's, a changed one, the pipeline's 1e-6 floor).
 TEST(CalibStillness, UpdateWithValidDtIsTheReferenceForPositiveDt) {
   std::mt19937_64 rng(2027);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
   int still_samples = 0, changes = 0;
   for (int k = 0; k < 4; ++k) {
     StillnessConfig c;
@@ -293,27 +309,15 @@ TEST(CalibStillness, UpdateWithValidDtIsTheReferenceForPositiveDt) {
     c.motion_mg = 1.8 * c.still_mg;
     c.min_still_s = 0.1 * k;
     c.jump_mg = (k % 2 == 1) ? 120.0 : 0.0;
-    StillnessDetector d(c);
-    SqrtReference ref{c};
-    Eigen::Vector3d g(0, 0, 1);
-    double noise_g = 0;
-    bool was_still = false;
-    for (int i = 0; i < 40000; ++i) {
-      if (i % 64 == 0) noise_g = 1e-3 * c.motion_mg * 1.5 * std::fabs(u(rng));
-      g += Eigen::Vector3d(u(rng), u(rng), u(rng)) * 2e-5;
-      if (i % 2503 == 0) g = Eigen::Vector3d(u(rng), u(rng), u(rng));
-      Eigen::Vector3d a = g + noise_g * Eigen::Vector3d(u(rng), u(rng), u(rng));
-      if (i % 6007 == 11) a(0) = INFINITY;
-      const double dt = (i % 331 == 0) ? 1e-6 : (i % 17 == 0 ? 0.013 : 0.01);
-      d.update_valid_dt(a, dt);
-      ref.update(a, dt);
-      ASSERT_EQ(d.still(), ref.still) << k << " " << i;
-      ASSERT_EQ(d.quiet_s(), ref.quiet_s) << k << " " << i;
-      ASSERT_EQ(d.dispersion_mg(), 1000.0 * std::sqrt(ref.v)) << k << " " << i;
-      still_samples += d.still() ? 1 : 0;
-      changes += d.still() != was_still ? 1 : 0;
-      was_still = d.still();
-    }
+    SCOPED_TRACE(k);
+    against_reference(
+        c, rng, 40000, 2503,
+        [](StillnessDetector& d, const Eigen::Vector3d& a, double dt) { d.update_valid_dt(a, dt); },
+        [](int i, Eigen::Vector3d& a) {
+          if (i % 6007 == 11) a(0) = INFINITY;
+        },
+        [](int i) { return (i % 331 == 0) ? 1e-6 : (i % 17 == 0 ? 0.013 : 0.01); }, still_samples,
+        changes);
   }
   EXPECT_GT(still_samples, 5000);
   EXPECT_GT(changes, 50);

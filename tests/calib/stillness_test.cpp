@@ -239,59 +239,69 @@ struct SqrtReference {
   }
 };
 
-// Feeds `d` (through `update`) and the square-root reference the same samples: noise levels that
-// cross both thresholds, slow drifts, a jump every jump_every samples, bad samples (bad(i, a)),
-// dt from dt_of(i); every sample's still(), quiet time (a sum of the same dt in the same order)
-// and dispersion equal. Adds the still samples and the state changes to the counts.
-template <class Update, class Bad, class Dt>
-void against_reference(const StillnessConfig& c, std::mt19937_64& rng, int samples, int jump_every,
-                       Update update, Bad bad, Dt dt_of, int& still_samples, int& changes) {
+// Configuration k of a family: time constant tau0 + k dtau, still level still0 + k dstill, motion
+// at `ratio` times it, k min_step of quiet before still, and a jump threshold on odd k.
+StillnessConfig family(int k, double tau0, double dtau, double still0, double dstill, double ratio,
+                       double min_step, double jump_mg) {
+  StillnessConfig c;
+  c.time_constant_s = tau0 + dtau * k;
+  c.still_mg = still0 + dstill * k;
+  c.motion_mg = ratio * c.still_mg;
+  c.min_still_s = min_step * k;
+  c.jump_mg = (k % 2 == 1) ? jump_mg : 0.0;
+  return c;
+}
+
+// Feeds a detector (through `update`) and the square-root reference the same samples, for each
+// of `configs` configurations of the family: noise levels that cross both thresholds, slow
+// drifts, a jump every jump_every samples, bad samples (bad(i, a)), dt from dt_of(i); every
+// sample's still(), quiet time (a sum of the same dt in the same order) and dispersion equal.
+// Counts the still samples and the state changes, to show both states were exercised.
+template <class Family, class Update, class Bad, class Dt>
+void against_reference(std::uint64_t seed, int configs, Family config_of, int samples,
+                       int jump_every, Update update, Bad bad, Dt dt_of, int& still_samples,
+                       int& changes) {
+  std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  StillnessDetector d(c);
-  SqrtReference ref{c};
-  Eigen::Vector3d g(0, 0, 1);
-  double noise_g = 0;
-  bool was_still = false;
-  for (int i = 0; i < samples; ++i) {
-    if (i % 64 == 0) noise_g = 1e-3 * c.motion_mg * 1.5 * std::fabs(u(rng));
-    g += Eigen::Vector3d(u(rng), u(rng), u(rng)) * 2e-5;
-    if (i % jump_every == 0) g = Eigen::Vector3d(u(rng), u(rng), u(rng));
-    Eigen::Vector3d a = g + noise_g * Eigen::Vector3d(u(rng), u(rng), u(rng));
-    bad(i, a);
-    const double dt = dt_of(i);
-    update(d, a, dt);
-    ref.update(a, dt);
-    ASSERT_EQ(d.still(), ref.still) << i;
-    ASSERT_EQ(d.quiet_s(), ref.quiet_s) << i;
-    ASSERT_EQ(d.dispersion_mg(), 1000.0 * std::sqrt(ref.v)) << i;
-    still_samples += d.still() ? 1 : 0;
-    changes += d.still() != was_still ? 1 : 0;
-    was_still = d.still();
+  for (int k = 0; k < configs; ++k) {
+    SCOPED_TRACE(k);
+    const StillnessConfig c = config_of(k);
+    StillnessDetector d(c);
+    SqrtReference ref{c};
+    Eigen::Vector3d g(0, 0, 1);
+    double noise_g = 0;
+    bool was_still = false;
+    for (int i = 0; i < samples; ++i) {
+      if (i % 64 == 0) noise_g = 1e-3 * c.motion_mg * 1.5 * std::fabs(u(rng));
+      g += Eigen::Vector3d(u(rng), u(rng), u(rng)) * 2e-5;
+      if (i % jump_every == 0) g = Eigen::Vector3d(u(rng), u(rng), u(rng));
+      Eigen::Vector3d a = g + noise_g * Eigen::Vector3d(u(rng), u(rng), u(rng));
+      bad(i, a);
+      const double dt = dt_of(i);
+      update(d, a, dt);
+      ref.update(a, dt);
+      ASSERT_EQ(d.still(), ref.still) << i;
+      ASSERT_EQ(d.quiet_s(), ref.quiet_s) << i;
+      ASSERT_EQ(d.dispersion_mg(), 1000.0 * std::sqrt(ref.v)) << i;
+      still_samples += d.still() ? 1 : 0;
+      changes += d.still() != was_still ? 1 : 0;
+      was_still = d.still();
+    }
   }
 }
 
-// The square-free decisions (issue 14) against the reference, several configurations, with NaN
+// The square-free decisions (issue 14) against the reference, six configurations, with NaN
 // samples and zero dt.
 TEST(CalibStillness, DecisionsOnSquaresAreThoseOfTheSquareRoots) {
-  std::mt19937_64 rng(2026);
   int still_samples = 0, changes = 0;
-  for (int k = 0; k < 6; ++k) {
-    StillnessConfig c;
-    c.time_constant_s = 0.05 + 0.07 * k;
-    c.still_mg = 4.0 + 2.0 * k;
-    c.motion_mg = 2.0 * c.still_mg;
-    c.min_still_s = 0.05 * k;
-    c.jump_mg = (k % 2 == 1) ? 100.0 : 0.0;
-    SCOPED_TRACE(k);
-    against_reference(
-        c, rng, 60000, 3001,
-        [](StillnessDetector& d, const Eigen::Vector3d& a, double dt) { d.update(a, dt); },
-        [](int i, Eigen::Vector3d& a) {
-          if (i % 7919 == 11) a(2) = NAN;
-        },
-        [](int i) { return (i % 331 == 0) ? 0.0 : (i % 17 == 0 ? 0.013 : 0.01); }, still_samples,
-        changes);
-  }
+  against_reference(
+      2026, 6, [](int k) { return family(k, 0.05, 0.07, 4.0, 2.0, 2.0, 0.05, 100.0); }, 60000, 3001,
+      [](StillnessDetector& d, const Eigen::Vector3d& a, double dt) { d.update(a, dt); },
+      [](int i, Eigen::Vector3d& a) {
+        if (i % 7919 == 11) a(2) = NAN;
+      },
+      [](int i) { return (i % 331 == 0) ? 0.0 : (i % 17 == 0 ? 0.013 : 0.01); }, still_samples,
+      changes);
   // The input exercised both states and the transitions, not one side only.
   EXPECT_GT(still_samples, 10000);
   EXPECT_GT(changes, 100);
@@ -300,25 +310,15 @@ TEST(CalibStillness, DecisionsOnSquaresAreThoseOfTheSquareRoots) {
 // update_valid_dt (the pipeline's call, no test of dt) against the same reference for the dt a
 // caller may give it (finite, > 0: the ODR's, a changed one, the pipeline's 1e-6 floor).
 TEST(CalibStillness, UpdateWithValidDtIsTheReferenceForPositiveDt) {
-  std::mt19937_64 rng(2027);
   int still_samples = 0, changes = 0;
-  for (int k = 0; k < 4; ++k) {
-    StillnessConfig c;
-    c.time_constant_s = 0.1 + 0.1 * k;
-    c.still_mg = 5.0 + 3.0 * k;
-    c.motion_mg = 1.8 * c.still_mg;
-    c.min_still_s = 0.1 * k;
-    c.jump_mg = (k % 2 == 1) ? 120.0 : 0.0;
-    SCOPED_TRACE(k);
-    against_reference(
-        c, rng, 40000, 2503,
-        [](StillnessDetector& d, const Eigen::Vector3d& a, double dt) { d.update_valid_dt(a, dt); },
-        [](int i, Eigen::Vector3d& a) {
-          if (i % 6007 == 11) a(0) = INFINITY;
-        },
-        [](int i) { return (i % 331 == 0) ? 1e-6 : (i % 17 == 0 ? 0.013 : 0.01); }, still_samples,
-        changes);
-  }
+  against_reference(
+      2027, 4, [](int k) { return family(k, 0.1, 0.1, 5.0, 3.0, 1.8, 0.1, 120.0); }, 40000, 2503,
+      [](StillnessDetector& d, const Eigen::Vector3d& a, double dt) { d.update_valid_dt(a, dt); },
+      [](int i, Eigen::Vector3d& a) {
+        if (i % 6007 == 11) a(0) = INFINITY;
+      },
+      [](int i) { return (i % 331 == 0) ? 1e-6 : (i % 17 == 0 ? 0.013 : 0.01); }, still_samples,
+      changes);
   EXPECT_GT(still_samples, 5000);
   EXPECT_GT(changes, 50);
 }

@@ -45,7 +45,9 @@ ap.add_argument("--orientations", type=int, default=20)
 ap.add_argument("--quick", action="store_true", help="1 and 2 units, 3 orientations (smoke run)")
 ap.add_argument("--keep", metavar="DIR",
                 help="keep each batch's --out folder, its bus log and the gateway's stderr in "
-                     "DIR/batch-N (under scripts/with-vcan DIR must be writable there: build/)")
+                     "DIR/batch-N (under scripts/with-vcan DIR must be writable there: build/, "
+                     "the host's 9p mount, where sixteen units' reports take longer than on the "
+                     "guest's tmpfs: 0.45 against 0.08 s on 2026-12-18)")
 args = ap.parse_args()
 if args.quick:
     args.units, args.orientations = "1,2", 3
@@ -242,12 +244,10 @@ def calibrate(devs, n, name, capture):
         cpu = {"devices": sum(cpu_s(d.proc.pid) for d in devs) - devices_before,
                "candump": cpu_s(dump.pid) - dump_before if dump else 0.0,
                "gateway": sum(os.times()[2:4]) - gateway_children_before}
-        dropped = 0
         if dump:
             dump.terminate()
             dump.wait(timeout=10)
-    if dump:
-        dropped = lib.strip_dropcount(dump_path)
+    dropped = lib.strip_dropcount(dump_path) if dump else 0
     with open(os.path.join(out, "calibrate.stderr"), "w") as f:
         f.write(stderr)
     if gw.returncode != 0:

@@ -4,8 +4,6 @@
 // settle and capture, so that a batch's find step carries only what the unlock and the capture
 // need (identity, mounting): sixteen units' finds are 40 SDO frames each instead of 82 on a bus
 // whose SDO budget is 1296 frames a second.
-#include <fmt/format.h>
-
 #include <algorithm>
 
 #include "gateway/calibration.hpp"

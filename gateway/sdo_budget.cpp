@@ -26,6 +26,10 @@ void SdoBudget::expire(std::int64_t now_ms) {
   std::erase_if(stopped_ms_, [&](const auto& u) { return u.second <= start_ms; });
 }
 
+double SdoBudget::reserve_bits_of(int units) {
+  return static_cast<double>(kReserveFramesPerUnit) * units * kSdoFrameBits;
+}
+
 int SdoBudget::reserve_units(int extra) const {
   int n = extra + static_cast<int>(stopped_ms_.size());
   for (const auto& [unit, bits] : streams_) n += bits > 0 ? 1 : 0;
@@ -35,7 +39,7 @@ int SdoBudget::reserve_units(int extra) const {
 double SdoBudget::fullest(double future_bits_per_s, int units, std::int64_t now_ms,
                           double threshold_bits, std::int64_t* clear_ms) const {
   const std::int64_t start_ms = now_ms - window_ms_;
-  const double reserve_bits = static_cast<double>(kReserveFramesPerUnit) * units * kSdoFrameBits;
+  const double reserve_bits = reserve_bits_of(units);
   // Swept from now back to the window's start over the events b (the start, every admission and
   // change of the total after it, now): past_bits = the streams' bits from b to now,
   // frames_from = the frames admitted at or after b.
@@ -95,8 +99,7 @@ std::int64_t SdoBudget::wait_for(int frames, double future_bits_per_s, int units
   if (fullest(future_bits_per_s, units, now_ms, threshold, &clear_ms) <= threshold) return 0;
   // A window wholly after now holds the streams and the reserve: when they alone leave no room,
   // waiting cannot help; the request goes when no other SDO frame is in the window.
-  const double later = future_bits_per_s * window_s +
-                       static_cast<double>(kReserveFramesPerUnit) * units * kSdoFrameBits;
+  const double later = future_bits_per_s * window_s + reserve_bits_of(units);
   if (later > threshold) {
     if (admitted_in_window_ == 0) return 0;
     return std::max<std::int64_t>(1, admitted_.back().first + window_ms_ - now_ms);

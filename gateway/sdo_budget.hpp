@@ -67,6 +67,8 @@ class SdoBudget {
   // The units whose streams reach into a window holding now_ms: streaming, or stopped after
   // now_ms - window_ms; with `extra` (a unit about to start) counted too.
   int reserve_units(int extra) const;
+  // The bits the reserve of `units` units takes in every window.
+  static double reserve_bits_of(int units);
   // The fullest window holding now_ms, in bits (the reserve of `units` included), with the
   // streams at future_bits_per_s after now_ms; in *clear_ms the time by which every window over
   // threshold_bits has left (0 when none is over).

@@ -1,5 +1,7 @@
 # inclino: CAN-bus inclinometer product stack.
-# Layers (one-way): calib (Eigen) <- sim, protocol <- bus <- device, gateway. See the README.
+# Layers (one-way): calib (Eigen) <- sim, protocol <- crypto, bus <- app <- device, gateway.
+# One folder is one static library; docs/architecture.md draws the graph, and the CTest
+# layers.include_direction checks every #include against these targets' links.
 cmake_minimum_required(VERSION 3.25)
 project(inclino VERSION 0.2.0 LANGUAGES CXX)
 
@@ -19,7 +21,8 @@ if(NOT INCLINO_DEBUG_INFO)
   string(REPLACE "-g" "" CMAKE_CXX_FLAGS_RELWITHDEBINFO "${CMAKE_CXX_FLAGS_RELWITHDEBINFO}")
 endif()
 option(INCLINO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
-option(INCLINO_BENCHMARKS "Build the benchmarks" ON)
+option(INCLINO_TESTS "Build the tests (needs GoogleTest)" ON)
+option(INCLINO_BENCHMARKS "Build the benchmarks (needs Google Benchmark)" ON)
 # Warnings as errors is for development builds (scripts/test and CI turn it on); a user's or a
 # packager's build with another compiler version warns but does not stop on a new warning.
 option(INCLINO_WERROR "Treat warnings as errors" OFF)
@@ -42,23 +45,46 @@ find_package(ZLIB REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)
-find_package(GTest REQUIRED)
-find_package(benchmark REQUIRED)
+if(INCLINO_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+if(INCLINO_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+endif()
 
 # Every header is included from the repository root: #include "calib/model.hpp".
 set(INCLINO_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
+
+# inclino_library(NAME DEPS...): this folder's library, from its own *.cpp (not its subfolders',
+# not main.cpp), linked to DEPS. A folder of headers only gives an INTERFACE library.
+function(inclino_library name)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+  list(REMOVE_ITEM sources ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
+  if(sources)
+    add_library(${name} STATIC ${sources})
+    target_include_directories(${name} PUBLIC ${INCLINO_ROOT})
+    target_link_libraries(${name} PUBLIC ${ARGN})
+  else()
+    add_library(${name} INTERFACE)
+    target_include_directories(${name} INTERFACE ${INCLINO_ROOT})
+    target_link_libraries(${name} INTERFACE ${ARGN})
+  endif()
+endfunction()
 
 add_subdirectory(calib)
 add_subdirectory(sim)
 add_subdirectory(protocol)
 add_subdirectory(crypto)
 add_subdirectory(bus)
+add_subdirectory(app)
 add_subdirectory(device)
 add_subdirectory(gateway)
 
-enable_testing()
-include(GoogleTest)
-add_subdirectory(tests)
+if(INCLINO_TESTS)
+  enable_testing()
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()
 if(INCLINO_BENCHMARKS)
   add_subdirectory(bench)
 endif()

@@ -12,7 +12,7 @@ Per batch size: N inclino-device processes (nodes 10.., one secret), then twice
 candump are counted and printed: the load is whole only when that count is 0; candump's CPU
 in the guest grows with the frame rate, so it would slow the larger batches' emulated devices
 more)
-(the bus plan of gateway/bus_plan.hpp: Tilt and Accel paused, Raw every n-th sample's mean).
+(the bus plan of gateway/calibrate/bus_plan.hpp: Tilt and Accel paused, Raw every n-th sample's mean).
 The bus load comes from that capture through `inclino-gateway decode --stats` (worst-case
 stuffing, 250 kbit/s): the mean over the batch and the busiest second while every unit was in its
 session (see load_of), also without the sim rig's own SDO writes to 0x5F00 (a real fixture

@@ -4,7 +4,7 @@
 //
 //   read   RawSample from the source (here: a ring of pre-drawn sim samples in memory)
 //   lock   the state mutex (uncontended: no CAN or Modbus thread runs)
-//   Pipeline::process (device/pipeline.hpp):
+//   Pipeline::process (device/sensor/pipeline.hpp):
 //          r = thermal compensation (0x2102 slopes active, temperature varying)
 //          a = R ([r 1] XM)          XM = X with the mapping M folded in (exact for the drawn
 //                                    sim part), R a taught 0.6 deg rotation
@@ -42,9 +42,9 @@
 #include "calib/model.hpp"
 #include "calib/thermal.hpp"
 #include "device/device.hpp"
-#include "device/pipeline.hpp"
-#include "device/sensor_check.hpp"
-#include "device/sim_source.hpp"
+#include "device/sensor/pipeline.hpp"
+#include "device/sensor/sensor_check.hpp"
+#include "device/sensor/sim_source.hpp"
 #include "protocol/e2e.hpp"
 #include "protocol/frames.hpp"
 #include "sim/sensor.hpp"

@@ -1,11 +1,17 @@
-# device/: inclino-device: sensor sources, pipeline, object dictionary server, parameter store, Modbus RTU.
-file(GLOB INCLINO_DEVICE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-list(REMOVE_ITEM INCLINO_DEVICE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
-add_library(inclino_device STATIC ${INCLINO_DEVICE_SOURCES})
-target_include_directories(inclino_device PUBLIC ${INCLINO_ROOT})
-target_link_libraries(inclino_device PUBLIC inclino_calib inclino_sim inclino_protocol inclino_crypto inclino_bus
-                      PkgConfig::MODBUS OpenSSL::Crypto nlohmann_json::nlohmann_json fmt::fmt)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
-  add_executable(inclino-device main.cpp)
-  target_link_libraries(inclino-device PRIVATE inclino_device CLI11::CLI11)
-endif()
+# device/: inclino-device. This folder is the node (device.*: the services wired to one bus and
+# one sensor); the folders below it are the services; j1939/ and modbus/ are the other two
+# transports, which serve the node; main.cpp composes them.
+foreach(dir config sensor canopen lss security od store)
+  add_subdirectory(${dir})
+endforeach()
+inclino_library(inclino_device_node inclino_device_od inclino_device_store inclino_device_lss
+                inclino_device_canopen inclino_device_sensor inclino_device_security inclino_bus
+                nlohmann_json::nlohmann_json OpenSSL::Crypto)
+add_subdirectory(j1939)
+add_subdirectory(modbus)
+# Everything of the device, for main.cpp, the tests and the benchmarks.
+add_library(inclino_device INTERFACE)
+target_link_libraries(inclino_device INTERFACE inclino_device_node inclino_device_j1939
+                      inclino_device_modbus fmt::fmt)
+add_executable(inclino-device main.cpp)
+target_link_libraries(inclino-device PRIVATE inclino_device inclino_app CLI11::CLI11)

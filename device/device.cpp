@@ -4,7 +4,7 @@
 #include <cmath>
 #include <thread>
 
-#include "device/pacer.hpp"
+#include "device/sensor/pacer.hpp"
 #include "protocol/frames.hpp"
 #include "protocol/lss.hpp"
 #include "protocol/nmt.hpp"
@@ -131,7 +131,7 @@ void Device::update_faults_locked(bool sensor_ok, SensorFault fault) {
   s.sensor_fault = !sensor_ok;
   sensor_fault_kind_ = sensor_ok ? SensorFault::kNone : fault;
   log(s.sensor_fault ? "sensor fault: " + sensor_error_ : "sensor fault cleared");
-  // EMCY byte 3: which implausibility (device/sensor_check.hpp); 0 for a read error.
+  // EMCY byte 3: which implausibility (device/sensor/sensor_check.hpp); 0 for a read error.
   if (s.sensor_fault)
     s.emcy.raise(emcy_code::kDeviceHardware, kErrRegDeviceProfile,
                  {emcy_manufacturer_byte(fault), 0, 0, 0, 0});

@@ -5,9 +5,9 @@
 //     sample -> Pipeline -> snapshot; PdoPublisher (Tilt, Accel, Raw, Alarm) while NMT is
 //     operational; Nmt heartbeat; Emcy frames; the calibration session's watchdog
 //   CAN thread       NMT commands (0x000), SYNC (0x1005), SdoServer (0x600+n), LssSlave (0x7E5)
-//   Modbus thread    (device/modbus_server.hpp) reads and writes through read_entry/write_entry
+//   Modbus thread    (device/modbus/modbus_server.hpp) reads and writes through read_entry/write_entry
 //
-// Every object goes through the binding table (device/od_binding.hpp) over NodeState, which the
+// Every object goes through the binding table (device/od/od_binding.hpp) over NodeState, which the
 // state lock guards. A store (0x1010, LSS store, a restore) runs after the lock is released.
 #pragma once
 
@@ -22,17 +22,17 @@
 #include <vector>
 
 #include "bus/can_iface.hpp"
-#include "device/config.hpp"
-#include "device/lss_slave.hpp"
-#include "device/node_state.hpp"
-#include "device/od_binding.hpp"
-#include "device/param_store.hpp"
-#include "device/sdo_server.hpp"
-#include "device/security.hpp"
-#include "device/sensor_check.hpp"
-#include "device/sensor_source.hpp"
-#include "device/sim_source.hpp"
-#include "device/tx_trace.hpp"
+#include "device/config/config.hpp"
+#include "device/lss/lss_slave.hpp"
+#include "device/od/node_state.hpp"
+#include "device/od/od_binding.hpp"
+#include "device/store/param_store.hpp"
+#include "device/canopen/sdo_server.hpp"
+#include "device/security/security.hpp"
+#include "device/sensor/sensor_check.hpp"
+#include "device/sensor/sensor_source.hpp"
+#include "device/sensor/sim_source.hpp"
+#include "device/canopen/tx_trace.hpp"
 #include "protocol/error.hpp"
 #include "protocol/object_dictionary.hpp"
 
@@ -56,7 +56,7 @@ struct DeviceSetup {
   bool canopen = true;
   SensorCheckLimits sensor_limits;  // plausibility: stuck, all-zero, |g|, saturation
   // --trace-tx: every frame sent is also written there, stamped with the time of the sample it
-  // carries (device/tx_trace.hpp). Not owned; null: no trace, and no realtime clock read.
+  // carries (device/canopen/tx_trace.hpp). Not owned; null: no trace, and no realtime clock read.
   TxTrace* tx_trace = nullptr;
   std::function<void(const std::string&)> log;  // one line, no newline
 };

@@ -13,14 +13,14 @@
 #include "calib/model.hpp"
 #include "calib/mounting.hpp"
 #include "device/device.hpp"
-#include "device/iio_source.hpp"
-#include "device/j1939_link.hpp"
-#include "device/modbus_server.hpp"
-#include "device/param_store.hpp"
-#include "device/sensor_check.hpp"
-#include "device/sim_source.hpp"
-#include "device/sources.hpp"
-#include "device/tx_trace.hpp"
+#include "device/sensor/iio_source.hpp"
+#include "device/j1939/j1939_link.hpp"
+#include "device/modbus/modbus_server.hpp"
+#include "device/store/param_store.hpp"
+#include "device/sensor/sensor_check.hpp"
+#include "device/sensor/sim_source.hpp"
+#include "device/sensor/sources.hpp"
+#include "device/canopen/tx_trace.hpp"
 #include "protocol/j1939.hpp"
 #include "protocol/object_dictionary.hpp"
 #include "sim/sensor.hpp"
@@ -134,7 +134,7 @@ int main(int argc, char** argv) {
                  "(Z reversed) or +y-x+z (turned 90 deg); default +x+y+z");
   app.add_option("--odr", odr_hz, "sample rate (ODR) of the simulator and of replay sources, Hz")
       ->check(CLI::Range(device::kMinSampleRateHz, device::kMaxSampleRateHz));
-  // Sensor plausibility (device/sensor_check.hpp): beyond these the sensor is at fault.
+  // Sensor plausibility (device/sensor/sensor_check.hpp): beyond these the sensor is at fault.
   app.add_option("--accel-min-g", sensor_limits.min_g,
                  "lowest plausible |g| at rest; below it for --accel-fault-ms: fault (default "
                  "0.85)")

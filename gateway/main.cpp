@@ -1,9 +1,10 @@
 // inclino-gateway: monitor, calibrate and configure inclino devices over CAN.
 #include <cstdio>
 
-#include "gateway/commands.hpp"
+#include "gateway/cli/commands.hpp"
 
 int main(int argc, char** argv) {
+  using namespace inclino;
   using namespace inclino::gateway;
   CLI::App app{
       "inclino-gateway: tools for inclino CAN inclinometers.\n"

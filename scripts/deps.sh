@@ -1,11 +1,14 @@
 # Sourced by scripts/test and scripts/demo: the Debian packages this project needs, and
 # ensure_packages, which installs the missing ones (as root) or prints the command (otherwise).
+# Installed without their Recommends (QEMU's would bring a GUI, GStreamer and speech data): what
+# a test needs is named here, Recommended or not.
 INCLINO_PACKAGES=(
   cmake ninja-build g++ pkg-config
   libeigen3-dev libmodbus-dev libssl-dev zlib1g-dev libcli11-dev nlohmann-json3-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   can-utils socat mbpoll iproute2 kmod cpio
   python3-can python3-canmatrix python3-pymodbus python3-junitparser
+  python3-serial-asyncio # pymodbus's serial server (bench/modbus_bench.py): only Recommended by it
   qemu-system-x86 busybox-static
   make python3 # node-gyp builds node-crc, the native addon of npm canopen (the CANopen master tests)
   # scripts/fuzz: clang 14 with its runtime (libFuzzer, ASan, UBSan: only Recommended by clang,
@@ -31,13 +34,13 @@ ensure_packages() {
   fi
   if [ "$(id -u)" != 0 ]; then
     echo "missing Debian packages: ${missing[*]:-(none; the package lists are stale)}" >&2
-    echo "run: sudo apt-get update && sudo apt-get install -y ${missing[*]}" >&2
+    echo "run: sudo apt-get update && sudo apt-get install -y --no-install-recommends ${missing[*]}" >&2
     exit 1
   fi
   echo "== installing: ${missing[*]:-(package lists only)}"
   apt-get update -q
   if [ ${#missing[@]} -gt 0 ]; then
-    DEBIAN_FRONTEND=noninteractive apt-get install -y -q "${missing[@]}"
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends "${missing[@]}"
   fi
 }
 

@@ -1,8 +1,8 @@
-# Unit tests of calib/ and sim/, and the CLI test of `inclino-gateway solve`.
+# Unit tests of calib/, and the CLI test of `inclino-gateway solve`.
 inclino_gtest(calib_test unit
   SOURCES model_test.cpp accumulator_test.cpp decompose_test.cpp angles_test.cpp
           stillness_test.cpp auto_capture_test.cpp full_mode_test.cpp orientation_test.cpp validate_test.cpp placement_test.cpp
-          certificate_test.cpp mounting_test.cpp sim_test.cpp thermal_test.cpp
+          certificate_test.cpp mounting_test.cpp thermal_test.cpp
           end_to_end_test.cpp fast_atan2_test.cpp
   LIBS inclino_calib inclino_sim)
 

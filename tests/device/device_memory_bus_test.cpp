@@ -12,7 +12,7 @@
 #include "bus/memory_bus.hpp"
 #include "crypto/security_key.hpp"
 #include "device/device.hpp"
-#include "device_test_util.hpp"
+#include "tests/device/device_test_util.hpp"
 #include "protocol/frames.hpp"
 #include "protocol/object_dictionary.hpp"
 #include "protocol/sdo.hpp"

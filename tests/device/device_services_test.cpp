@@ -45,10 +45,10 @@
 #include "bus/memory_bus.hpp"
 #include "crypto/security_key.hpp"
 #include "device/device.hpp"
-#include "device/od_binding.hpp"
-#include "device/param_store.hpp"
-#include "device/sensor_source.hpp"
-#include "device_test_util.hpp"
+#include "device/od/od_binding.hpp"
+#include "device/store/param_store.hpp"
+#include "device/sensor/sensor_source.hpp"
+#include "tests/device/device_test_util.hpp"
 #include "protocol/object_dictionary.hpp"
 
 namespace inclino::device {
@@ -456,7 +456,7 @@ TEST_F(DeviceServices, ResetCommunicationWithStartup4ReturnsToPreOperational) {
   EXPECT_EQ(count(run(50'000), 0x181), 0u);
 }
 
-// Was a bug: device/nmt.hpp's Nmt keeps the auto_start it was built with (NodeState's constructor,
+// Was a bug: device/canopen/nmt.hpp's Nmt keeps the auto_start it was built with (NodeState's constructor,
 // from setup.config.nmt_startup); device/device.cpp reset_communication_locked() (line 262) only
 // calls s.nmt.set_node_id(), so a 0x1F80 written (and stored) over SDO never takes effect: after
 // the reset the node enters operational although 0x1F80 bit 2 = 1 (CiA 302-2: wait in
@@ -709,8 +709,8 @@ TEST_F(DeviceServices, TransmissionTypeReservedAndRtrValuesAbort) {
 
 // Was a bug: CiA 301 §7.5.2.35 says the inhibit time (sub 3) and the SYNC start value (sub 6) shall
 // not be changed while the PDO exists (sub 1 bit 31 = 0); CANopenNode's OD_write_18xx answers
-// ODR_INVALID_VALUE (0x06090030), device/pdo_publisher.hpp's check_change() documents kDeviceState
-// (0x08000022). device/od_bindings.cpp tpdo_bindings() (lines 351, 353) binds sub 3 and sub 6 as
+// ODR_INVALID_VALUE (0x06090030), device/canopen/pdo_publisher.hpp's check_change() documents kDeviceState
+// (0x08000022). device/od/od_bindings.cpp tpdo_bindings() (lines 351, 353) binds sub 3 and sub 6 as
 // plain fields
 // (`field(i, 3, ...)`, `field(i, 6, ...)`), so the write is accepted while the TPDO is valid.
 // Fix: bind them with checked(..., write hook) that refuses the write while
@@ -818,7 +818,7 @@ TEST_F(DeviceServices, ErrorHistoryClearsWithZero) {
 // Was a bug: CiA 301 §7.5.2.5 (0x1003): "Values greater than 0 must not be written. This results in
 // an abort message (error code 0609 0030h)"; CANopenNode's OD_write_1003 answers ODR_INVALID_VALUE
 // (0x06090030). protocol/od_table.cpp gives 0x1003:0 the range 0..0, so protocol::check_write()
-// answers kTooHigh (0x06090031) before the binding's write_error_count (device/od_bindings.cpp) and
+// answers kTooHigh (0x06090031) before the binding's write_error_count (device/od/od_bindings.cpp) and
 // Emcy::write_history (which returns kOutOfRange, 0x06090030) are reached.
 // Fix: in protocol/od_table.cpp make 0x1003:0's max 255 (the UNSIGNED8 range; the value read is
 // 0..8): every non-zero write then reaches Emcy::write_history and aborts 0x06090030.
@@ -1051,7 +1051,7 @@ TEST_F(DeviceServices, EveryReadableEntryAnswersAnUpload) {
 }
 
 // Was a bug: od_table.cpp declares 0x1003:1..8 (and the EDS lists them), but Emcy::read_history
-// (device/emcy.cpp line 88, `if (sub > history_.size()) return P::Error::kNoSubindex;`) answers
+// (device/canopen/emcy.cpp line 88, `if (sub > history_.size()) return P::Error::kNoSubindex;`) answers
 // 0x06090011 "sub-index does not exist" for every entry beyond the present count, so a master that
 // reads the whole EDS gets "does not exist" for objects the EDS says exist. CANopenNode v4
 // answers ODR_NO_DATA (0x08000024 "no data available"), CANopenNode 1.x read the array's 0.

@@ -5,7 +5,7 @@
 // The SDO client side is built from the protocol's frame builders and parsers (CiA 301 v4.2
 // §7.2.4.3.3-6: initiate 0x40 / 0x21 + size, segments 011t0000 / 000tnnnc), so these helpers talk
 // to the device exactly as a master would. The key is crypto::unlock_key (checked against Python's
-// hmac module in tests/devio/security_test.cpp).
+// hmac module in tests/device/security/security_test.cpp).
 #pragma once
 
 #include <algorithm>
@@ -19,7 +19,7 @@
 #include "crypto/security_key.hpp"
 #include "device/device.hpp"
 
-#include "device/security.hpp"
+#include "device/security/security.hpp"
 #include "protocol/object_dictionary.hpp"
 #include "protocol/sdo.hpp"
 

@@ -3,7 +3,7 @@
 // the device pipeline, which must report the housing's tilt.
 //
 //   g_sensor = M^T g_housing                    (the part feels the housing's gravity through M)
-//   a_body   = R * M * ([raw 1] X)              (device/pipeline.hpp; R identity unless taught)
+//   a_body   = R * M * ([raw 1] X)              (device/sensor/pipeline.hpp; R identity unless taught)
 //
 // Housing orientations come from the rig of SPEC section 8, g = (-sin p, sin r, sqrt(1 - ..)):
 // horizon mode reads pitch0 = atan2(sin p, hypot(sin r, gz)) = atan2(sin p, cos p) = p, and
@@ -32,8 +32,8 @@
 #include "calib/mounting.hpp"
 #include "calib/solve.hpp"
 #include "calib/validate.hpp"
-#include "device/config.hpp"
-#include "device/pipeline.hpp"
+#include "device/config/config.hpp"
+#include "device/sensor/pipeline.hpp"
 #include "sim/random.hpp"
 #include "sim/rig.hpp"
 #include "sim/sensor.hpp"

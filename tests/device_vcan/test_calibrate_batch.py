@@ -68,7 +68,7 @@ class CalibrateBatchTest(unittest.TestCase):
         dump = lib.candump(dump_file)
         self.addCleanup(lambda: (dump.terminate(), dump.wait(timeout=10)))
         # A 125 kbit/s bus at <= 60 % (75000 bit/s): four units get Raw every 2nd sample
-        # (gateway/bus_plan.hpp: divider 1 would fit, 4 * 16535 = 66140 bit/s in the busiest
+        # (gateway/calibrate/bus_plan.hpp: divider 1 would fit, 4 * 16535 = 66140 bit/s in the busiest
         # second, but its streams, 4 * 13565 = 54260, leave less than half of the limit to SDO).
         p = self.batch("21-24", devs[21].secret_file, out,
                        ("--bitrate", "125000", "--max-bus-load", "60"))
@@ -131,7 +131,7 @@ class CalibrateBatchTest(unittest.TestCase):
         # 10 ms samples) came at 50 Hz.
         plan = batch["options"]["bus_plan"]
         self.assertEqual((plan["raw_divider"], plan["tilt_accel_paused"]), (2, True), plan)
-        # The busiest second, by hand (gateway/bus_plan.hpp): a unit's Raw 50 * 135 bit +
+        # The busiest second, by hand (gateway/calibrate/bus_plan.hpp): a unit's Raw 50 * 135 bit +
         # heartbeat 65 + SDO (2 keep-alive + 20 of its face end) * 135 = 9785 bit/s; four units
         # 39140 of 125000 = 31.312 %.
         self.assertAlmostEqual(plan["load_percent"], 31.312, places=3)

@@ -123,7 +123,7 @@ class J1939Test(unittest.TestCase):
               f"mean {1000 * statistics.mean(gaps):.3f} ms, "
               f"max {1000 * max(gaps):.2f} ms over {len(gaps)} gaps")
         # The median: the device's pacer keeps a 10 ms grid and skips a tick it overran by a
-        # whole period (device/pacer.hpp), so a loaded guest lengthens some gaps to 20 ms and
+        # whole period (device/sensor/pacer.hpp), so a loaded guest lengthens some gaps to 20 ms and
         # the mean with them (10.8 ms in one CI run), never the grid.
         self.assertAlmostEqual(statistics.median(gaps), 0.010, delta=0.001)
         p_j, r_j = zip(*(pitch_roll_ssi2(m.data) for m in ssi2))

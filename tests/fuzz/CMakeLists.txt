@@ -67,7 +67,7 @@ inclino_fuzzer(config_json RUNS 20000 LIBS inclino_device)
 inclino_fuzzer(store_file RUNS 20000 LIBS inclino_device ZLIB::ZLIB)
 inclino_fuzzer(device_sdo RUNS 5000 LIBS inclino_device)
 # The CSV reader alone (it needs only calib): the fuzz build need not build the whole gateway.
-inclino_fuzzer(capture_csv RUNS 100000 SOURCES ${INCLINO_ROOT}/gateway/capture_csv.cpp LIBS inclino_calib)
+inclino_fuzzer(capture_csv RUNS 100000 SOURCES ${INCLINO_ROOT}/gateway/calibrate/capture_csv.cpp LIBS inclino_calib)
 
 # Every fuzzer: `cmake --build build-fuzz-clang --target fuzz_targets`.
 add_custom_target(fuzz_targets DEPENDS fuzz_frames fuzz_nmt fuzz_lss fuzz_sdo fuzz_e2e fuzz_candump

@@ -1,11 +1,11 @@
-// libFuzzer target: the six-position capture CSV reader of gateway/capture_csv.hpp.
+// libFuzzer target: the six-position capture CSV reader of gateway/calibrate/capture_csv.hpp.
 // Input: the file's bytes. Checks: no crash or UB; exactly one of capture and error is set; an
 // error names a line within the file (or 0); the row counts add up.
 #include <algorithm>
 #include <sstream>
 #include <string>
 
-#include "gateway/capture_csv.hpp"
+#include "gateway/calibrate/capture_csv.hpp"
 #include "tests/fuzz/fuzz_util.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

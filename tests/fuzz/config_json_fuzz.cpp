@@ -1,11 +1,11 @@
-// libFuzzer target: the configuration JSON reader of device/config_json.hpp.
+// libFuzzer target: the configuration JSON reader of device/store/config_json.hpp.
 // Input: format version selector (1 byte: bit 0 clear v1, set v2), then a JSON document.
 // Checks: no crash or UB; config_from_json throws only ConfigJsonError; an accepted
 // configuration is in range (config_range_error empty) and survives to_json -> from_json.
 #include <nlohmann/json.hpp>
 
-#include "device/config_json.hpp"
-#include "device/param_store.hpp"
+#include "device/store/config_json.hpp"
+#include "device/store/param_store.hpp"
 #include "tests/fuzz/fuzz_util.hpp"
 
 namespace D = inclino::device;

@@ -1,4 +1,4 @@
-// libFuzzer target: the parameter store loader of device/param_store.hpp (check_store_file and
+// libFuzzer target: the parameter store loader of device/store/param_store.hpp (check_store_file and
 // ParamStore::load over FILE and FILE.prev), on files the target writes into a scratch folder.
 // Input: mode (1 byte), generation (4 bytes), split (2 bytes), then the content.
 //   mode bit 1: the content is split at `split` into FILE and FILE.prev; else FILE only.
@@ -16,8 +16,8 @@
 #include <fstream>
 #include <string>
 
-#include "device/config_json.hpp"
-#include "device/param_store.hpp"
+#include "device/store/config_json.hpp"
+#include "device/store/param_store.hpp"
 #include "tests/fuzz/fuzz_util.hpp"
 
 namespace D = inclino::device;

@@ -1,0 +1,729 @@
+// The binding table: every readable or writable entry of protocol/od_table.cpp with its storage
+// and hooks (device/od/od_binding.hpp). Entries not listed are constants and read their table
+// value (node-relative ones plus the active node-ID).
+#include <openssl/rand.h>
+
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cmath>
+#include <type_traits>
+
+#include "calib/mounting.hpp"
+#include "crypto/raw_mac.hpp"
+#include "crypto/security_key.hpp"
+#include "device/od/node_state.hpp"
+#include "device/od/od_binding.hpp"
+#include "protocol/frames.hpp"
+#include "protocol/nmt.hpp"
+#include "sim/rig.hpp"
+
+namespace inclino::device {
+
+namespace P = protocol;
+using P::Error;
+
+namespace {
+
+// A DeviceConfig member (any arithmetic field, array element or TPDO member) as an OdField.
+#define INCLINO_FIELD(member)                                                      \
+  OdField {                                                                        \
+    [](const DeviceConfig& c) -> double { return static_cast<double>(c.member); }, \
+        [](DeviceConfig& c, double v) {                                            \
+          c.member = static_cast<std::remove_cvref_t<decltype(c.member)>>(v);      \
+        }                                                                          \
+  }
+
+#define INCLINO_TEXT(member)                                                   \
+  OdText {                                                                     \
+    [](const DeviceConfig& c) -> std::string_view { return c.member.view(); }, \
+        [](DeviceConfig& c, std::string_view v) { c.member.assign(v); }        \
+  }
+
+std::uint32_t enc(const P::OdEntry& e, double v) {
+  return P::encode_value(e.type, v);
+}
+
+std::int16_t centi(double deg) {
+  return static_cast<std::int16_t>(std::clamp(std::lround(deg * 100.0), -18000L, 18000L));
+}
+
+const Outputs& out(const OdCall& c) {
+  return c.state.snapshot.out;
+}
+bool fault(const OdCall& c) {
+  return c.state.sensor_fault;
+}
+
+// --- communication objects -------------------------------------------------------------------
+
+P::Result<std::uint32_t> read_error_register(const OdCall& c, const P::OdEntry&) {
+  return c.state.emcy.error_register();
+}
+P::Result<std::uint32_t> read_error_history(const OdCall& c, const P::OdEntry& e) {
+  const auto v = c.state.emcy.read_history(e.sub);
+  // An entry of the table that holds no error yet: "no data available" (0x08000024), as
+  // CANopenNode answers; the subindex itself exists.
+  if (!v && v.error() == Error::kNoSubindex && e.sub >= 1) return Error::kNoData;
+  return v;
+}
+P::Status write_error_count(const OdCall& c, const P::OdEntry& e, double, std::uint32_t data) {
+  return c.state.emcy.write_history(e.sub, data);  // 0 clears; another value: 0x06090030
+}
+
+// COB-IDs whose only allowed change is bit 31 (valid / not valid) of the node's own ID.
+std::uint32_t cob_id(const OdCall& c, const P::OdEntry& e, bool enabled) {
+  return (static_cast<std::uint32_t>(e.default_value) + c.state.node_id) |
+         (enabled ? 0u : 0x80000000u);
+}
+P::Status check_cob_id(const OdCall& c, const P::OdEntry& e, std::uint32_t data) {
+  if ((data & 0x7FFFFFFFu) != cob_id(c, e, true)) return Error::kOutOfRange;
+  return P::Ok{};
+}
+P::Result<std::uint32_t> read_emcy_cob_id(const OdCall& c, const P::OdEntry& e) {
+  return cob_id(c, e, c.state.config.emcy_enabled);
+}
+P::Status write_emcy_cob_id(const OdCall& c, const P::OdEntry& e, double, std::uint32_t data) {
+  if (auto s = check_cob_id(c, e, data); !s) return s;
+  c.state.config.emcy_enabled = (data & 0x80000000u) == 0;
+  return P::Ok{};
+}
+template <std::size_t kTpdo>
+P::Result<std::uint32_t> read_tpdo_cob_id(const OdCall& c, const P::OdEntry& e) {
+  return cob_id(c, e, c.state.config.tpdo[kTpdo].enabled);
+}
+template <std::size_t kTpdo>
+P::Status write_tpdo_cob_id(const OdCall& c, const P::OdEntry& e, double, std::uint32_t data) {
+  if (auto s = check_cob_id(c, e, data); !s) return s;
+  c.state.config.tpdo[kTpdo].enabled = (data & 0x80000000u) == 0;
+  return P::Ok{};
+}
+// Inhibit time and SYNC start may change only while the TPDO is not valid (CiA 301 §7.5.2.35).
+template <std::size_t kTpdo>
+P::Status write_inhibit(const OdCall& c, const P::OdEntry&, double v, std::uint32_t) {
+  TpdoConfig& t = c.state.config.tpdo[kTpdo];
+  if (t.enabled && static_cast<std::uint16_t>(v) != t.inhibit_100us) return Error::kDeviceState;
+  t.inhibit_100us = static_cast<std::uint16_t>(v);
+  return P::Ok{};
+}
+template <std::size_t kTpdo>
+P::Status write_sync_start(const OdCall& c, const P::OdEntry&, double v, std::uint32_t) {
+  TpdoConfig& t = c.state.config.tpdo[kTpdo];
+  if (t.enabled && static_cast<std::uint8_t>(v) != t.sync_start) return Error::kDeviceState;
+  t.sync_start = static_cast<std::uint8_t>(v);
+  return P::Ok{};
+}
+template <std::size_t kTpdo>
+P::Status write_transmission_type(const OdCall& c, const P::OdEntry&, double v, std::uint32_t) {
+  const auto type = static_cast<std::uint8_t>(v);
+  // 241..251 reserved; 252/253 (RTR-only) are not supported by this node.
+  if (type > 240 && type < 254) return Error::kOutOfRange;
+  c.state.config.tpdo[kTpdo].transmission_type = type;
+  return P::Ok{};
+}
+P::Result<std::uint32_t> read_node_relative(const OdCall& c, const P::OdEntry& e) {
+  return static_cast<std::uint32_t>(e.default_value) + c.state.node_id;
+}
+P::Result<std::uint32_t> read_serial(const OdCall& c, const P::OdEntry&) {
+  return c.state.config.serial_number;
+}
+P::Status write_sync_cob_id(const OdCall& c, const P::OdEntry&, double v, std::uint32_t) {
+  const auto id =
+      static_cast<std::uint32_t>(v);  // the table refuses bits 11..31 (bit 30: producer)
+  if (P::restricted_can_id(id) && id != P::kSyncCobId) return Error::kOutOfRange;
+  c.state.config.sync_cob_id = static_cast<std::uint16_t>(id);
+  return P::Ok{};
+}
+P::Status write_nmt_startup(const OdCall& c, const P::OdEntry&, double v, std::uint32_t) {
+  const auto bits = static_cast<std::uint32_t>(v);
+  if (bits != 0 && bits != 4) return Error::kOutOfRange;  // only bit 2 is implemented
+  c.state.config.nmt_startup = bits;
+  return P::Ok{};
+}
+
+// --- store and restore -----------------------------------------------------------------------
+
+P::Status write_store(const OdCall& c, const P::OdEntry&, double, std::uint32_t data) {
+  if (data != P::kStoreSignature) return Error::kCannotStore;
+  c.state.store_requested = true;  // written by the device once its lock is released
+  return P::Ok{};
+}
+P::Status write_restore(const OdCall& c, const P::OdEntry&, double, std::uint32_t data) {
+  if (data != P::kRestoreSignature) return Error::kCannotStore;
+  NodeState& s = c.state;
+  DeviceConfig defaults = s.factory;
+  // What identifies the unit on its buses stays.
+  defaults.node_id = s.config.node_id;
+  defaults.bit_timing_index = s.config.bit_timing_index;
+  defaults.serial_number = s.config.serial_number;
+  defaults.modbus_slave = s.config.modbus_slave;
+  defaults.modbus_baud = s.config.modbus_baud;
+  defaults.modbus_parity = s.config.modbus_parity;
+  s.config = defaults;
+  s.volatile_changes.clear();  // the defaults are what the store gets, all of them
+  if (s.log) s.log("restored factory defaults");
+  s.store_requested = true;
+  return P::Ok{};
+}
+
+// --- measurement objects ---------------------------------------------------------------------
+
+P::Result<std::uint32_t> read_status(const OdCall& c, const P::OdEntry&) {
+  return c.state.snapshot.status;
+}
+P::Result<std::uint32_t> read_tilt_counter(const OdCall& c, const P::OdEntry&) {
+  return c.state.last.tilt_counter;
+}
+P::Result<std::uint32_t> read_tilt_crc(const OdCall& c, const P::OdEntry&) {
+  return c.state.last.tilt_crc;
+}
+P::Result<std::uint32_t> read_alarm_counter(const OdCall& c, const P::OdEntry&) {
+  return c.state.last.alarm_counter;
+}
+P::Result<std::uint32_t> read_alarm_crc(const OdCall& c, const P::OdEntry&) {
+  return c.state.last.alarm_crc;
+}
+P::Result<std::uint32_t> read_alarm_bits(const OdCall& c, const P::OdEntry&) {
+  return out(c).alarm_bits;
+}
+P::Result<std::uint32_t> read_alarm_pitch(const OdCall& c, const P::OdEntry& e) {
+  return enc(e, c.state.last.alarm_pitch_cdeg);
+}
+P::Result<std::uint32_t> read_alarm_roll(const OdCall& c, const P::OdEntry& e) {
+  return enc(e, c.state.last.alarm_roll_cdeg);
+}
+template <int kAxis>
+P::Result<std::uint32_t> read_accel(const OdCall& c, const P::OdEntry& e) {
+  return enc(e, std::clamp(out(c).accel_g[kAxis] * 10000.0, -32767.0, 32767.0));  // 0.1 mg
+}
+P::Result<std::uint32_t> read_temperature(const OdCall& c, const P::OdEntry& e) {
+  // 0x8000 (below the entry's range) when the sensor has no temperature, as the Accel frame.
+  return enc(e, P::temperature_wire(out(c).temperature_c));
+}
+template <int kAxis>
+P::Result<std::uint32_t> read_raw(const OdCall& c, const P::OdEntry& e) {
+  return enc(e, c.state.snapshot.raw_lsb[kAxis]);
+}
+P::Result<std::uint32_t> read_raw_counter(const OdCall& c, const P::OdEntry&) {
+  return c.state.session.raw_counter();
+}
+P::Result<std::uint32_t> read_raw_crc(const OdCall& c, const P::OdEntry&) {
+  return c.state.last.raw_crc;
+}
+P::Result<std::uint32_t> read_pitch_float(const OdCall& c, const P::OdEntry& e) {
+  return enc(e, fault(c) ? 0.0 : out(c).pitch_deg);
+}
+P::Result<std::uint32_t> read_roll_float(const OdCall& c, const P::OdEntry& e) {
+  return enc(e, fault(c) ? 0.0 : out(c).roll_deg);
+}
+P::Result<std::uint32_t> read_sample_counter(const OdCall& c, const P::OdEntry&) {
+  return out(c).sample_counter;
+}
+P::Result<std::uint32_t> read_pitch(const OdCall& c, const P::OdEntry& e) {
+  return enc(e, fault(c) ? 0 : centi(out(c).pitch_deg));
+}
+P::Result<std::uint32_t> read_roll(const OdCall& c, const P::OdEntry& e) {
+  return enc(e, fault(c) ? 0 : centi(out(c).roll_deg));
+}
+// A preset reads the present value; writing P makes the present mounting read P (CiA 410):
+// offset = P - x - differential offset, x the value before the offsets.
+P::Result<std::uint32_t> read_pitch_preset(const OdCall& c, const P::OdEntry& e) {
+  return enc(e, centi(out(c).pitch_deg));
+}
+P::Result<std::uint32_t> read_roll_preset(const OdCall& c, const P::OdEntry& e) {
+  return enc(e, centi(out(c).roll_deg));
+}
+P::Status write_pitch_preset(const OdCall& c, const P::OdEntry&, double v, std::uint32_t) {
+  DeviceConfig& cfg = c.state.config;
+  cfg.pitch_offset_cdeg =
+      centi(wrap180(v / 100.0 - out(c).pitch_raw_deg - cfg.pitch_diff_offset_cdeg / 100.0));
+  return P::Ok{};
+}
+P::Status write_roll_preset(const OdCall& c, const P::OdEntry&, double v, std::uint32_t) {
+  DeviceConfig& cfg = c.state.config;
+  cfg.roll_offset_cdeg =
+      centi(wrap180(v / 100.0 - out(c).roll_raw_deg - cfg.roll_diff_offset_cdeg / 100.0));
+  return P::Ok{};
+}
+
+// Mounting (0x2103): 1 teaches level from the present reading (its housing-axes mean, before
+// the old taught rotation), 0 clears the rotation.
+P::Status write_mount_teach(const OdCall& c, const P::OdEntry&, double v, std::uint32_t) {
+  DeviceConfig& cfg = c.state.config;
+  if (v == 0) {
+    cfg.mounting.rotation_urad = {};
+    return P::Ok{};
+  }
+  if (fault(c) || !out(c).valid) return Error::kDeviceState;  // no reading to level on
+  const auto R = calib::level_teach(out(c).accel_housing_g);
+  if (!R) return Error::kDeviceState;
+  cfg.mounting.rotation_urad = rotation_urad(*R);
+  return P::Ok{};
+}
+P::Result<std::uint32_t> read_mount_effective(const OdCall& c, const P::OdEntry& e) {
+  return enc(e, c.state.pipeline.effective_mapping());
+}
+
+P::Result<std::uint32_t> read_j1939_address(const OdCall& c, const P::OdEntry& e) {
+  return enc(e, c.state.j1939_address);
+}
+
+// --- calibration, session, security ----------------------------------------------------------
+
+P::Result<std::uint32_t> read_calibration(const OdCall& c, const P::OdEntry& e) {
+  return std::bit_cast<std::uint32_t>(c.state.config.calibration[e.sub - 1u]);
+}
+P::Status write_calibration(const OdCall& c, const P::OdEntry& e, double v, std::uint32_t) {
+  c.state.session.stage(e.sub, static_cast<float>(v));  // staged; live after the commit
+  return P::Ok{};
+}
+P::Result<std::uint32_t> read_calib_crc(const OdCall& c, const P::OdEntry&) {
+  return P::calib_crc32(c.state.config.calibration);
+}
+P::Status write_commit(const OdCall& c, const P::OdEntry&, double, std::uint32_t crc) {
+  NodeState& s = c.state;
+  // The device validates with the gateway's rules, around this part's nominal sensitivity (the
+  // factory calibration's diagonal).
+  calib::ParameterLimits limits;
+  if (s.factory.calibration[1] > 0) limits.nominal_lsb_per_g = 1.0 / s.factory.calibration[1];
+  std::string why;
+  const auto st = s.session.commit(crc, limits, s.config, why);
+  if (!st) {
+    if (!why.empty() && s.log) s.log("commit refused: " + why);
+    return st;
+  }
+  if (s.log) s.log("calibration committed, CRC-32 " + std::to_string(crc));
+  return P::Ok{};
+}
+P::Result<std::uint32_t> read_session(const OdCall& c, const P::OdEntry&) {
+  return c.state.session.active() ? 1u : 0u;
+}
+// A random non-zero session token (OpenSSL RAND_bytes); 0 when there is no randomness.
+std::uint32_t draw_token() {
+  for (int attempt = 0; attempt < 4; ++attempt) {
+    std::array<std::uint8_t, 4> b{};
+    if (RAND_bytes(b.data(), static_cast<int>(b.size())) != 1) return 0;
+    if (const auto t = crypto::from_le_bytes(b); t != 0) return t;
+  }
+  return 0;
+}
+P::Status write_session(const OdCall& c, const P::OdEntry&, double v, std::uint32_t) {
+  NodeState& s = c.state;
+  if (v == 1) {
+    if (s.session.active()) return Error::kDeviceState;  // another owner's session runs
+    const std::uint32_t token = draw_token();
+    if (token == 0) return Error::kGeneral;
+    s.session.start(s.config, token, c.now_us);
+    if (s.log) s.log("calibration session started");
+    return P::Ok{};
+  }
+  if (s.session.active()) {
+    s.session.end(s.config);
+    if (s.security) s.security->relock();
+    if (s.log) s.log("calibration session ended: stopped by the gateway");
+  }
+  return P::Ok{};
+}
+P::Result<std::uint32_t> read_raw_divider(const OdCall& c, const P::OdEntry&) {
+  return c.state.session.raw_divider();
+}
+P::Status write_raw_divider(const OdCall& c, const P::OdEntry&, double v, std::uint32_t) {
+  return c.state.session.set_raw_divider(static_cast<std::uint8_t>(v));
+}
+P::Result<std::uint32_t> read_quiet(const OdCall& c, const P::OdEntry&) {
+  return c.state.session.quiet();
+}
+P::Status write_quiet(const OdCall& c, const P::OdEntry&, double v, std::uint32_t) {
+  return c.state.session.set_quiet(static_cast<std::uint8_t>(v));
+}
+P::Result<std::uint32_t> read_token(const OdCall& c, const P::OdEntry&) {
+  return c.state.session.token();
+}
+P::Status write_token(const OdCall& c, const P::OdEntry&, double, std::uint32_t data) {
+  return c.state.session.keep_alive(data, c.now_us);
+}
+P::Status write_window_close(const OdCall& c, const P::OdEntry&, double, std::uint32_t data) {
+  return c.state.session.close_window(data);
+}
+std::optional<SecurityAccess>& security(const OdCall& c) {
+  return c.state.security_of(c.channel == Channel::kModbus);
+}
+P::Result<std::vector<std::uint8_t>> read_window(const OdCall& c, const P::OdEntry&) {
+  const auto& window = c.state.session.closed_window();
+  if (!window) return Error::kNoData;  // no window closed in this session yet
+  const auto& sec = c.state.security;  // the session is the SDO channel's
+  if (!sec) return Error::kDeviceState;
+  const auto report =
+      crypto::encode_report(sec->secret().bytes(), sec->serial(), c.state.session.token(), *window);
+  return std::vector<std::uint8_t>(report.begin(), report.end());
+}
+P::Result<std::vector<std::uint8_t>> read_seed(const OdCall& c, const P::OdEntry&) {
+  auto& sec = security(c);
+  if (!sec) return Error::kDeviceState;  // no secret provisioned
+  const auto seed = sec->request_seed(c.now_us);
+  if (!seed) return seed.error();
+  return std::vector<std::uint8_t>(seed->begin(), seed->end());
+}
+P::Status write_key(const OdCall& c, const P::OdEntry&, std::span<const std::uint8_t> key) {
+  auto& sec = security(c);
+  if (!sec) return Error::kDeviceState;
+  const auto st = sec->submit_key(key, c.now_us);
+  if (!st) {
+    if (st.error() == Error::kBadKey && c.state.counters) c.state.counters->bad_keys++;
+    return st;
+  }
+  if (c.state.log)
+    c.state.log(c.channel == Channel::kModbus ? "unlocked (Modbus)" : "unlocked (SDO)");
+  return P::Ok{};
+}
+P::Result<std::uint32_t> read_unlocked(const OdCall& c, const P::OdEntry&) {
+  const auto& sec = security(c);
+  return sec && sec->unlocked(c.now_us) ? 1u : 0u;
+}
+P::Status write_relock(const OdCall& c, const P::OdEntry&, double, std::uint32_t) {
+  if (auto& sec = security(c)) sec->relock();
+  return P::Ok{};
+}
+
+// --- diagnostics, Modbus line, simulated rig -------------------------------------------------
+
+P::Result<std::uint32_t> read_volatile_count(const OdCall& c, const P::OdEntry&) {
+  return static_cast<std::uint32_t>(c.state.volatile_changes.size());
+}
+template <std::atomic<std::uint32_t> Counters::*kCounter>
+P::Result<std::uint32_t> read_counter(const OdCall& c, const P::OdEntry&) {
+  return c.state.counters ? (c.state.counters->*kCounter).load() : 0u;
+}
+constexpr std::array<std::uint32_t, 5> kModbusBauds{9600, 19200, 38400, 57600, 115200};
+P::Result<std::uint32_t> read_modbus_baud(const OdCall& c, const P::OdEntry&) {
+  const auto it = std::find(kModbusBauds.begin(), kModbusBauds.end(), c.state.config.modbus_baud);
+  return it == kModbusBauds.end() ? 1u : static_cast<std::uint32_t>(it - kModbusBauds.begin());
+}
+P::Status write_modbus_baud(const OdCall& c, const P::OdEntry&, double v, std::uint32_t) {
+  c.state.config.modbus_baud = kModbusBauds.at(static_cast<std::size_t>(v));
+  return P::Ok{};
+}
+P::Result<std::uint32_t> read_modbus_parity(const OdCall& c, const P::OdEntry&) {
+  const Parity p = c.state.config.modbus_parity;
+  return p == Parity::kNone ? 0u : p == Parity::kEven ? 1u : 2u;
+}
+P::Status write_modbus_parity(const OdCall& c, const P::OdEntry&, double v, std::uint32_t) {
+  c.state.config.modbus_parity = v == 0 ? Parity::kNone : v == 1 ? Parity::kEven : Parity::kOdd;
+  return P::Ok{};
+}
+P::Result<std::uint32_t> read_rig(const OdCall& c, const P::OdEntry& e) {
+  const SimSource* sim = c.state.sim;
+  if (sim == nullptr) return Error::kNoObject;
+  const double v = e.sub == 1   ? sim->rig_pitch_deg()
+                   : e.sub == 2 ? sim->rig_roll_deg()
+                                : sim->temperature_c();
+  return enc(e, v);
+}
+P::Status write_rig(const OdCall& c, const P::OdEntry& e, double v, std::uint32_t) {
+  SimSource* sim = c.state.sim;
+  if (sim == nullptr) return Error::kNoObject;
+  if (e.sub == 3) {
+    sim->set_temperature_c(v);
+    return P::Ok{};
+  }
+  const double p = e.sub == 1 ? v : sim->rig_pitch_deg();
+  const double r = e.sub == 2 ? v : sim->rig_roll_deg();
+  if (!sim::rig_gravity(p, r) || !sim->set_rig(p, r)) return Error::kOutOfRange;
+  return P::Ok{};
+}
+
+// Shorthands for the table below. The general one: storage, hooks, store key.
+OdBinding bind(std::uint16_t i, std::uint8_t s, std::optional<OdField> f, OdReadHook r,
+               OdWriteHook w, std::string_view key) {
+  OdBinding b{};
+  b.index = i;
+  b.sub = s;
+  b.field = f;
+  b.read = r;
+  b.write = w;
+  b.store_key = key;
+  return b;
+}
+OdBinding field(std::uint16_t i, std::uint8_t s, OdField f, std::string_view key) {
+  return bind(i, s, f, nullptr, nullptr, key);
+}
+OdBinding hook(std::uint16_t i, std::uint8_t s, OdReadHook r, OdWriteHook w = nullptr) {
+  return bind(i, s, std::nullopt, r, w, {});
+}
+// An OCTET_STRING entry.
+OdBinding bytes(std::uint16_t i, std::uint8_t s, OdReadBytesHook r, OdWriteBytesHook w = nullptr) {
+  OdBinding b = bind(i, s, std::nullopt, nullptr, nullptr, {});
+  b.read_bytes = r;
+  b.write_bytes = w;
+  return b;
+}
+// A stored text (a writable VISIBLE_STRING).
+OdBinding text(std::uint16_t i, std::uint8_t s, OdText f, std::string_view key) {
+  OdBinding b = bind(i, s, std::nullopt, nullptr, nullptr, key);
+  b.text = f;
+  return b;
+}
+// A stored field whose writes a hook checks first.
+OdBinding checked(std::uint16_t i, std::uint8_t s, OdField f, OdWriteHook w, std::string_view key) {
+  return bind(i, s, f, nullptr, w, key);
+}
+
+template <std::size_t kTpdo>
+void tpdo_bindings(std::vector<OdBinding>& t, std::string_view name, std::string_view period_key,
+                   std::string_view type_key, std::string_view inhibit_key,
+                   std::string_view sync_key) {
+  const auto i = static_cast<std::uint16_t>(0x1800 + kTpdo);
+  t.push_back(bind(i, 1, INCLINO_FIELD(tpdo[kTpdo].enabled), read_tpdo_cob_id<kTpdo>,
+                   write_tpdo_cob_id<kTpdo>, {}));
+  t.push_back(checked(i, 2, INCLINO_FIELD(tpdo[kTpdo].transmission_type),
+                      write_transmission_type<kTpdo>, type_key));
+  t.push_back(
+      checked(i, 3, INCLINO_FIELD(tpdo[kTpdo].inhibit_100us), write_inhibit<kTpdo>, inhibit_key));
+  t.push_back(field(i, 5, INCLINO_FIELD(tpdo[kTpdo].event_timer_ms), period_key));
+  t.push_back(
+      checked(i, 6, INCLINO_FIELD(tpdo[kTpdo].sync_start), write_sync_start<kTpdo>, sync_key));
+  (void)name;
+}
+
+std::vector<OdBinding> make_bindings() {
+  std::vector<OdBinding> t;
+  t.push_back(hook(0x1001, 0, read_error_register));
+  t.push_back(hook(0x1003, 0, read_error_history, write_error_count));
+  for (std::uint8_t k = 1; k <= 8; ++k) t.push_back(hook(0x1003, k, read_error_history));
+  t.push_back(checked(0x1005, 0, INCLINO_FIELD(sync_cob_id), write_sync_cob_id, "sync_cob_id"));
+  t.push_back(hook(0x1010, 1, nullptr, write_store));
+  t.push_back(hook(0x1011, 1, nullptr, write_restore));
+  t.push_back(
+      bind(0x1014, 0, INCLINO_FIELD(emcy_enabled), read_emcy_cob_id, write_emcy_cob_id, {}));
+  t.push_back(field(0x1015, 0, INCLINO_FIELD(emcy_inhibit_100us), "emcy_inhibit_100us"));
+  t.push_back(field(0x1017, 0, INCLINO_FIELD(heartbeat_ms), "heartbeat_ms"));
+  t.push_back(hook(0x1018, 4, read_serial));
+  t.push_back(hook(0x1200, 1, read_node_relative));
+  t.push_back(hook(0x1200, 2, read_node_relative));
+  tpdo_bindings<kTpdoTilt>(t, "tilt", "tilt_period_ms", "tilt_transmission_type",
+                           "tilt_inhibit_100us", "tilt_sync_start");
+  tpdo_bindings<kTpdoAccel>(t, "accel", "accel_period_ms", "accel_transmission_type",
+                            "accel_inhibit_100us", "accel_sync_start");
+  tpdo_bindings<kTpdoRaw>(t, "raw", "raw_period_ms", "raw_transmission_type", "raw_inhibit_100us",
+                          "raw_sync_start");
+  tpdo_bindings<kTpdoAlarm>(t, "alarm", "alarm_period_ms", "alarm_transmission_type",
+                            "alarm_inhibit_100us", "alarm_sync_start");
+  t.push_back(checked(0x1F80, 0, INCLINO_FIELD(nmt_startup), write_nmt_startup, "nmt_startup"));
+  t.push_back(field(0x2001, 0, INCLINO_FIELD(angle_mode), "angle_mode"));
+  t.push_back(field(0x2002, 0, INCLINO_FIELD(filter_window), "filter_window"));
+  t.push_back(hook(0x2010, 0, read_status));
+  t.push_back(hook(0x2011, 1, read_tilt_counter));
+  t.push_back(hook(0x2011, 3, read_tilt_crc));
+  t.push_back(hook(0x2012, 1, read_alarm_counter));
+  t.push_back(hook(0x2012, 3, read_alarm_crc));
+  t.push_back(hook(0x2013, 0, read_alarm_bits));
+  t.push_back(hook(0x2014, 1, read_alarm_pitch));
+  t.push_back(hook(0x2014, 2, read_alarm_roll));
+  t.push_back(hook(0x2020, 1, read_accel<0>));
+  t.push_back(hook(0x2020, 2, read_accel<1>));
+  t.push_back(hook(0x2020, 3, read_accel<2>));
+  t.push_back(hook(0x2020, 4, read_temperature));
+  t.push_back(hook(0x2021, 1, read_raw<0>));
+  t.push_back(hook(0x2021, 2, read_raw<1>));
+  t.push_back(hook(0x2021, 3, read_raw<2>));
+  t.push_back(hook(0x2021, 4, read_raw_counter));
+  t.push_back(hook(0x2021, 5, read_raw_crc));
+  t.push_back(hook(0x2022, 1, read_pitch_float));
+  t.push_back(hook(0x2022, 2, read_roll_float));
+  t.push_back(hook(0x2023, 0, read_sample_counter));
+  for (std::uint8_t k = 1; k <= 12; ++k)
+    t.push_back(hook(0x2100, k, read_calibration, write_calibration));
+  t.push_back(hook(0x2100, 13, read_calib_crc));
+  t.push_back(hook(0x2100, 14, nullptr, write_commit));
+  t.push_back(field(0x2101, 1, INCLINO_FIELD(certificate.sigma_mdeg), "cert_sigma_mdeg"));
+  t.push_back(field(0x2101, 2, INCLINO_FIELD(certificate.p95_mdeg), "cert_p95_mdeg"));
+  t.push_back(field(0x2101, 3, INCLINO_FIELD(certificate.p95_high_mdeg), "cert_p95_high_mdeg"));
+  t.push_back(field(0x2101, 4, INCLINO_FIELD(certificate.fixture_tolerance_mdeg),
+                    "cert_fixture_tolerance_mdeg"));
+  t.push_back(field(0x2101, 5, INCLINO_FIELD(certificate.placement_mdeg), "cert_placement_mdeg"));
+  t.push_back(
+      field(0x2101, 6, INCLINO_FIELD(certificate.verify_error_mdeg), "cert_verify_error_mdeg"));
+  t.push_back(field(0x2101, 7, INCLINO_FIELD(certificate.calib_crc), "cert_calib_crc"));
+  t.push_back(field(0x2101, 8, INCLINO_FIELD(certificate.time_s), "cert_time"));
+  t.push_back(
+      field(0x2101, 9, INCLINO_FIELD(certificate.temperature_cdegc), "cert_temperature_cdegc"));
+  t.push_back(
+      field(0x2101, 10, INCLINO_FIELD(certificate.residual_rms_ug), "cert_residual_rms_ug"));
+  t.push_back(
+      field(0x2101, 11, INCLINO_FIELD(certificate.residual_max_ug), "cert_residual_max_ug"));
+  t.push_back(field(0x2101, 12, INCLINO_FIELD(certificate.capture_crc), "cert_capture_crc"));
+  t.push_back(text(0x2101, 13, INCLINO_TEXT(certificate.gateway_version), "cert_gateway_version"));
+  t.push_back(text(0x2101, 14, INCLINO_TEXT(certificate.station), "cert_station"));
+  t.push_back(text(0x2101, 15, INCLINO_TEXT(certificate.operator_name), "cert_operator"));
+  t.push_back(field(0x2102, 1, INCLINO_FIELD(thermal.reference_cdegc), "tc_reference_cdegc"));
+  t.push_back(field(0x2102, 2, INCLINO_FIELD(thermal.offset_ulsb_per_c[0]), "tc_offset_x"));
+  t.push_back(field(0x2102, 3, INCLINO_FIELD(thermal.offset_ulsb_per_c[1]), "tc_offset_y"));
+  t.push_back(field(0x2102, 4, INCLINO_FIELD(thermal.offset_ulsb_per_c[2]), "tc_offset_z"));
+  t.push_back(field(0x2102, 5, INCLINO_FIELD(thermal.gain_ppb_per_c[0]), "tc_gain_x"));
+  t.push_back(field(0x2102, 6, INCLINO_FIELD(thermal.gain_ppb_per_c[1]), "tc_gain_y"));
+  t.push_back(field(0x2102, 7, INCLINO_FIELD(thermal.gain_ppb_per_c[2]), "tc_gain_z"));
+  t.push_back(field(0x2103, 1, INCLINO_FIELD(mounting.mapping), "mount_mapping"));
+  t.push_back(hook(0x2103, 2, nullptr, write_mount_teach));
+  t.push_back(field(0x2103, 3, INCLINO_FIELD(mounting.rotation_urad[0]), "mount_rotation_x"));
+  t.push_back(field(0x2103, 4, INCLINO_FIELD(mounting.rotation_urad[1]), "mount_rotation_y"));
+  t.push_back(field(0x2103, 5, INCLINO_FIELD(mounting.rotation_urad[2]), "mount_rotation_z"));
+  t.push_back(hook(0x2103, 6, read_mount_effective));
+  t.push_back(hook(0x2200, 1, read_session, write_session));
+  t.push_back(hook(0x2200, 2, read_token, write_token));
+  t.push_back(hook(0x2200, 3, nullptr, write_window_close));
+  t.push_back(bytes(0x2200, 4, read_window));
+  t.push_back(hook(0x2200, 5, read_raw_divider, write_raw_divider));
+  t.push_back(hook(0x2200, 6, read_quiet, write_quiet));
+  t.push_back(bytes(0x2300, 1, read_seed));
+  t.push_back(bytes(0x2300, 2, nullptr, write_key));
+  t.push_back(hook(0x2300, 3, read_unlocked, write_relock));
+  t.push_back(field(0x2400, 1, INCLINO_FIELD(alarm_pitch_limit_cdeg), "alarm_pitch_limit_cdeg"));
+  t.push_back(field(0x2400, 2, INCLINO_FIELD(alarm_roll_limit_cdeg), "alarm_roll_limit_cdeg"));
+  t.push_back(field(0x2400, 3, INCLINO_FIELD(alarm_hysteresis_cdeg), "alarm_hysteresis_cdeg"));
+  t.push_back(field(0x2400, 4, INCLINO_FIELD(alarm_debounce_ms), "alarm_debounce_ms"));
+  t.push_back(field(0x2400, 5, INCLINO_FIELD(alarm_enable), "alarm_enable"));
+  t.push_back(hook(0x2500, 1, read_counter<&Counters::rx_malformed>));
+  t.push_back(hook(0x2500, 2, read_counter<&Counters::sdo_aborts>));
+  t.push_back(hook(0x2500, 3, read_counter<&Counters::tx_errors>));
+  t.push_back(hook(0x2500, 4, read_counter<&Counters::modbus_exceptions>));
+  t.push_back(hook(0x2500, 5, read_counter<&Counters::store_failures>));
+  t.push_back(hook(0x2500, 6, read_counter<&Counters::bad_keys>));
+  t.push_back(hook(0x2500, 7, read_volatile_count));
+  t.push_back(field(0x2600, 1, INCLINO_FIELD(modbus_slave), "modbus_slave"));
+  t.push_back(hook(0x2600, 2, read_modbus_baud, write_modbus_baud));
+  t.push_back(hook(0x2600, 3, read_modbus_parity, write_modbus_parity));
+  t.push_back(field(0x2600, 4, INCLINO_FIELD(modbus_word_order), "modbus_word_order"));
+  t.push_back(field(0x2700, 1, INCLINO_FIELD(j1939.protocol), "j1939_protocol"));
+  t.push_back(field(0x2700, 2, INCLINO_FIELD(j1939.address), "j1939_address"));
+  t.push_back(field(0x2700, 3, INCLINO_FIELD(j1939.name_low), "j1939_name_low"));
+  t.push_back(field(0x2700, 4, INCLINO_FIELD(j1939.name_high), "j1939_name_high"));
+  t.push_back(field(0x2700, 5, INCLINO_FIELD(j1939.ssi2_period_ms), "j1939_ssi2_period_ms"));
+  t.push_back(field(0x2700, 6, INCLINO_FIELD(j1939.ssi_period_ms), "j1939_ssi_period_ms"));
+  t.push_back(hook(0x2700, 7, read_j1939_address));
+  for (std::uint8_t k = 1; k <= 3; ++k) t.push_back(hook(0x5F00, k, read_rig, write_rig));
+  t.push_back(hook(0x6010, 0, read_pitch));
+  t.push_back(field(0x6011, 0, INCLINO_FIELD(pitch_operating), "pitch_operating"));
+  t.push_back(hook(0x6012, 0, read_pitch_preset, write_pitch_preset));
+  t.push_back(field(0x6013, 0, INCLINO_FIELD(pitch_offset_cdeg), "pitch_offset_cdeg"));
+  t.push_back(field(0x6014, 0, INCLINO_FIELD(pitch_diff_offset_cdeg), "pitch_diff_offset_cdeg"));
+  t.push_back(hook(0x6020, 0, read_roll));
+  t.push_back(field(0x6021, 0, INCLINO_FIELD(roll_operating), "roll_operating"));
+  t.push_back(hook(0x6022, 0, read_roll_preset, write_roll_preset));
+  t.push_back(field(0x6023, 0, INCLINO_FIELD(roll_offset_cdeg), "roll_offset_cdeg"));
+  t.push_back(field(0x6024, 0, INCLINO_FIELD(roll_diff_offset_cdeg), "roll_diff_offset_cdeg"));
+  return t;
+}
+
+#undef INCLINO_FIELD
+
+}  // namespace
+
+std::span<const OdBinding> od_bindings() {
+  static const std::vector<OdBinding> table = make_bindings();
+  return table;
+}
+
+const OdBinding* find_binding(std::uint16_t index, std::uint8_t sub) {
+  for (const OdBinding& b : od_bindings())
+    if (b.index == index && b.sub == sub) return &b;
+  return nullptr;
+}
+
+P::Result<std::uint32_t> od_read(const OdCall& call, const P::OdEntry& entry) {
+  if (auto s = P::check_read(entry); !s) return s.error();
+  const OdBinding* b = find_binding(entry.index, entry.sub);
+  if (b != nullptr && b->read != nullptr) return b->read(call, entry);
+  if (b != nullptr && b->field) return enc(entry, b->field->get(call.state.config));
+  if (entry.node_relative) return read_node_relative(call, entry);
+  return enc(entry, entry.default_value);  // constants and command entries
+}
+
+namespace {
+
+// After a successful write of `entry` on `call`'s channel (the bookkeeping of od_binding.hpp).
+void after_write(const OdCall& call, const P::OdEntry& entry, bool unlocked) {
+  NodeState& s = call.state;
+  if (entry.needs_unlock) {
+    if (auto& sec = s.security_of(call.channel == Channel::kModbus))
+      sec->protected_write(call.now_us);
+    if (call.channel == Channel::kCan) s.session.feed(call.now_us);
+    return;
+  }
+  if (!entry.stored) return;
+  const std::pair<std::uint16_t, std::uint8_t> key{entry.index, entry.sub};
+  auto& v = s.volatile_changes;
+  const auto it = std::find(v.begin(), v.end(), key);
+  if (unlocked && it != v.end()) v.erase(it);
+  if (!unlocked && it == v.end()) v.push_back(key);
+}
+
+}  // namespace
+
+P::Status od_write(const OdCall& call, const P::OdEntry& entry, std::uint32_t data,
+                   std::uint8_t size) {
+  const auto& sec = call.state.security_of(call.channel == Channel::kModbus);
+  const bool unlocked = sec && sec->unlocked(call.now_us);
+  const auto value = P::check_write(entry, data, size, unlocked);
+  if (!value) return value.error();
+  const OdBinding* b = find_binding(entry.index, entry.sub);
+  if (b == nullptr) return Error::kReadOnly;
+  if (b->write != nullptr) {
+    const auto st = b->write(call, entry, *value, data);
+    if (st) after_write(call, entry, unlocked);
+    return st;
+  }
+  if (!b->field) return Error::kReadOnly;
+  b->field->set(call.state.config, *value);
+  after_write(call, entry, unlocked);
+  return P::Ok{};
+}
+
+P::Result<std::vector<std::uint8_t>> od_read_bytes(const OdCall& call, const P::OdEntry& entry) {
+  if (auto s = P::check_read(entry); !s) return s.error();
+  if (entry.type == P::DataType::kVisibleString) {
+    const OdBinding* b = find_binding(entry.index, entry.sub);
+    const std::string_view text =
+        b != nullptr && b->text ? b->text->get(call.state.config) : entry.text;
+    return std::vector<std::uint8_t>(text.begin(), text.end());
+  }
+  if (entry.type == P::DataType::kOctetString) {
+    const OdBinding* b = find_binding(entry.index, entry.sub);
+    if (b == nullptr || b->read_bytes == nullptr) return Error::kNoData;
+    return b->read_bytes(call, entry);
+  }
+  const auto value = od_read(call, entry);
+  if (!value) return value.error();
+  std::vector<std::uint8_t> out(P::type_size(entry.type));
+  for (std::size_t i = 0; i < out.size(); ++i)
+    out[i] = static_cast<std::uint8_t>(*value >> (8 * i));
+  return out;
+}
+
+P::Status od_write_bytes(const OdCall& call, const P::OdEntry& entry,
+                         std::span<const std::uint8_t> data) {
+  const auto& sec = call.state.security_of(call.channel == Channel::kModbus);
+  const bool unlocked = sec && sec->unlocked(call.now_us);
+  if (auto st = P::check_write_bytes(entry, data, unlocked); !st) return st;
+  const OdBinding* b = find_binding(entry.index, entry.sub);
+  if (b != nullptr && b->text) {
+    if (data.size() > kRecordTextBytes) return Error::kLengthTooHigh;
+    b->text->set(call.state.config, {reinterpret_cast<const char*>(data.data()), data.size()});
+    after_write(call, entry, unlocked);
+    return P::Ok{};
+  }
+  if (b == nullptr || b->write_bytes == nullptr) return Error::kReadOnly;
+  const auto st = b->write_bytes(call, entry, data);
+  if (st) after_write(call, entry, unlocked);
+  return st;
+}
+
+void copy_stored_fields(std::span<const std::pair<std::uint16_t, std::uint8_t>> entries,
+                        const DeviceConfig& from, DeviceConfig& to) {
+  for (const auto& [index, sub] : entries) {
+    const OdBinding* b = find_binding(index, sub);
+    if (b != nullptr && b->field) b->field->set(to, b->field->get(from));
+    if (b != nullptr && b->text) b->text->set(to, b->text->get(from));
+  }
+}
+
+}  // namespace inclino::device

@@ -1,0 +1,294 @@
+#include "device/store/config_json.hpp"
+
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <set>
+#include <string_view>
+
+#include "device/od/od_binding.hpp"
+#include "protocol/object_dictionary.hpp"
+
+namespace inclino::device {
+
+using nlohmann::json;
+
+// The stored fields bound to an object dictionary entry are written and range-checked from the
+// binding table (device/od/od_binding.hpp: store_key, field) and the OD's range; the few without a
+// plain OD field (calibration, identity, enable bits, the Modbus line in physical units) are
+// listed here. A field added to DeviceConfig goes into one of the two, and since older files lack
+// it, the store format version is bumped with a default for the older version (param_store.cpp).
+static_assert(sizeof(DeviceConfig) == 332, "DeviceConfig changed: update config_json.cpp");
+
+namespace {
+
+constexpr double kMaxOffsetG = 1.0;       // as the OD's 0x2100 entries: offsets in g
+constexpr double kMaxGainGPerLsb = 0.01;  // gains in g/LSB
+constexpr std::array<std::uint32_t, 8> kBauds{1200, 2400, 4800, 9600, 19200, 38400, 57600, 115200};
+
+struct IntRange {
+  const char* name;
+  long long lo;
+  long long hi;
+};
+constexpr IntRange kNodeId{"node_id", -1000000, 1000000};  // 1..127 or 255, checked below
+constexpr IntRange kBitTiming{"bit_timing_index", 0, 8};
+constexpr IntRange kSerial{"serial_number", 0, 4294967295LL};
+constexpr IntRange kBaud{"modbus_baud", 1200, 115200};
+
+// The keys a v1 store file has; the newer ones take their default when reading v1.
+const std::set<std::string_view> kV1Keys{"calibration",
+                                         "user_calibration",
+                                         "node_id",
+                                         "tilt_period_ms",
+                                         "accel_period_ms",
+                                         "heartbeat_ms",
+                                         "angle_mode",
+                                         "filter_window",
+                                         "pitch_offset_cdeg",
+                                         "roll_offset_cdeg",
+                                         "alarm_pitch_limit_cdeg",
+                                         "alarm_roll_limit_cdeg",
+                                         "alarm_hysteresis_cdeg",
+                                         "alarm_debounce_ms",
+                                         "alarm_enable",
+                                         "modbus_slave",
+                                         "modbus_baud",
+                                         "modbus_parity"};
+constexpr std::array<const char*, 4> kTpdoEnabledKeys{"tilt_enabled", "accel_enabled",
+                                                      "raw_enabled", "alarm_enabled"};
+
+// Every key of the current format.
+std::set<std::string_view> all_keys() {
+  std::set<std::string_view> keys{"calibration",      "user_calibration", "node_id",
+                                  "bit_timing_index", "serial_number",    "emcy_enabled",
+                                  "modbus_baud",      "modbus_parity"};
+  for (const char* k : kTpdoEnabledKeys) keys.insert(k);
+  for (const OdBinding& b : od_bindings())
+    if ((b.field || b.text) && !b.store_key.empty()) keys.insert(b.store_key);
+  return keys;
+}
+
+[[noreturn]] void structural(const std::string& what) {
+  throw ConfigJsonError(what, false);
+}
+[[noreturn]] void out_of_range(const std::string& what) {
+  throw ConfigJsonError(what, true);
+}
+
+std::string range_text(const IntRange& r, long long v) {
+  return std::string(r.name) + " " + std::to_string(v) + " outside " + std::to_string(r.lo) + ".." +
+         std::to_string(r.hi);
+}
+
+const json& field(const json& j, const char* name) {
+  const auto it = j.find(name);
+  if (it == j.end()) structural(std::string("missing field ") + name);
+  return *it;
+}
+
+template <class T>
+T get_int(const json& j, const IntRange& r) {
+  const json& v = field(j, r.name);
+  long long x = 0;
+  if (v.is_number_integer()) {
+    if (v.is_number_unsigned() && v.get<std::uint64_t>() > 1ULL << 62) {
+      out_of_range(std::string(r.name) + " " + v.dump() + " outside " + std::to_string(r.lo) +
+                   ".." + std::to_string(r.hi));
+    }
+    x = v.get<long long>();
+  } else if (v.is_number_float()) {
+    out_of_range(std::string(r.name) + " " + v.dump() + " is not an integer");
+  } else {
+    structural(std::string(r.name) + " is not a number");
+  }
+  if (x < r.lo || x > r.hi) out_of_range(range_text(r, x));
+  return static_cast<T>(x);
+}
+
+// The shortest decimal that reads back as the same float, as a double: 0.001f -> 0.001.
+double float_for_json(float f) {
+  std::array<char, 32> buf{};
+  const auto res = std::to_chars(buf.data(), buf.data() + buf.size(), f);
+  double d = f;
+  std::from_chars(buf.data(), res.ptr, d);
+  return d;
+}
+
+std::string calib_range_error(std::size_t i, double v) {
+  const bool offset = i % 4 == 0;
+  const double limit = offset ? kMaxOffsetG : kMaxGainGPerLsb;
+  if (std::isfinite(v) && std::fabs(v) <= limit) return "";
+  return "calibration[" + std::to_string(i) + "] " + json(v).dump() + " outside -" +
+         json(limit).dump() + ".." + json(limit).dump() + (offset ? " g" : " g/LSB");
+}
+
+}  // namespace
+
+void to_json(json& j, const DeviceConfig& c) {
+  json calib = json::array();
+  for (float f : c.calibration) calib.push_back(float_for_json(f));
+  j = json{{"calibration", calib},
+           {"user_calibration", c.user_calibration},
+           {"node_id", c.node_id},
+           {"bit_timing_index", c.bit_timing_index},
+           {"serial_number", c.serial_number},
+           {"emcy_enabled", c.emcy_enabled},
+           {"modbus_baud", c.modbus_baud},
+           {"modbus_parity", std::string(1, static_cast<char>(c.modbus_parity))}};
+  for (std::size_t i = 0; i < c.tpdo.size(); ++i) j[kTpdoEnabledKeys[i]] = c.tpdo[i].enabled;
+  for (const OdBinding& b : od_bindings()) {
+    if (!b.field || b.store_key.empty()) continue;
+    j[std::string(b.store_key)] = std::llround(b.field->get(c));
+  }
+  for (const OdBinding& b : od_bindings())
+    if (b.text && !b.store_key.empty()) j[std::string(b.store_key)] = std::string(b.text->get(c));
+}
+
+namespace {
+
+// Keys that v4 added (the calibration record 0x2101:9..15).
+const std::set<std::string_view> kV4Keys{
+    "cert_temperature_cdegc", "cert_residual_rms_ug", "cert_residual_max_ug", "cert_capture_crc",
+    "cert_gateway_version",   "cert_station",         "cert_operator"};
+
+// Keys that v3 added (certificate 0x2101, temperature compensation 0x2102, mounting 0x2103,
+// Modbus word order 0x2600:4, J1939 0x2700).
+bool new_in_v3(std::string_view key) {
+  return key.starts_with("cert_") || key.starts_with("tc_") || key.starts_with("mount_") ||
+         key.starts_with("j1939_") || key == "modbus_word_order";
+}
+
+// Whether `key` must be present in a file of `version`.
+bool required(std::string_view key, int version) {
+  if (kV4Keys.contains(key)) return version >= 4;
+  if (new_in_v3(key)) return version >= 3;
+  return version >= 2 || kV1Keys.contains(key);
+}
+
+// Whether `key` may appear in a file of `version`: the keys that version has.
+bool allowed(std::string_view key, int version) {
+  return required(key, version);
+}
+
+bool get_bool(const json& j, const char* name, int version, bool fallback) {
+  if (!j.contains(name) && !required(name, version)) return fallback;
+  const json& v = field(j, name);
+  if (!v.is_boolean()) structural(std::string(name) + " is not true/false");
+  return v.get<bool>();
+}
+
+}  // namespace
+
+DeviceConfig config_from_json(const json& j, int version) {
+  if (!j.is_object()) structural("configuration is not a JSON object");
+  const auto keys = all_keys();
+  for (const auto& [key, value] : j.items()) {
+    // A key of a newer version is unknown in an older file: a version flipped in the header
+    // (the CRC covers the body only) is refused rather than read.
+    if (!keys.contains(key) || !allowed(key, version))
+      structural("unknown field " + key +
+                 (keys.contains(key) ? " in a v" + std::to_string(version) + " file" : ""));
+  }
+  DeviceConfig c;
+
+  const json& calib = field(j, "calibration");
+  if (!calib.is_array() || calib.size() != c.calibration.size()) {
+    structural("calibration is not an array of 12 numbers");
+  }
+  for (std::size_t i = 0; i < c.calibration.size(); ++i) {
+    if (!calib[i].is_number()) structural("calibration[" + std::to_string(i) + "] not a number");
+    const double v = calib[i].get<double>();
+    if (const auto e = calib_range_error(i, v); !e.empty()) out_of_range(e);
+    c.calibration[i] = static_cast<float>(v);
+  }
+  c.user_calibration = get_bool(j, "user_calibration", version, false);
+
+  const auto node = get_int<long long>(j, kNodeId);
+  if ((node < 1 || node > 127) && node != kNodeUnconfigured)
+    out_of_range("node_id " + std::to_string(node) + " outside 1..127 (or 255, unconfigured)");
+  c.node_id = static_cast<std::uint8_t>(node);
+  if (required(kBitTiming.name, version)) c.bit_timing_index = get_int<std::uint8_t>(j, kBitTiming);
+  if (required(kSerial.name, version)) c.serial_number = get_int<std::uint32_t>(j, kSerial);
+  c.emcy_enabled = get_bool(j, "emcy_enabled", version, true);
+  for (std::size_t i = 0; i < c.tpdo.size(); ++i)
+    c.tpdo[i].enabled = get_bool(j, kTpdoEnabledKeys[i], version, true);
+
+  // The OD-bound fields: the OD entry's range, the field's type.
+  for (const OdBinding& b : od_bindings()) {
+    if (!b.field || b.store_key.empty()) continue;
+    const std::string key(b.store_key);
+    if (!j.contains(key) && !required(key, version)) continue;
+    const auto entry = protocol::find_entry(b.index, b.sub);
+    if (!entry) structural("internal: no OD entry for " + key);
+    const IntRange r{key.c_str(), static_cast<long long>((*entry)->min),
+                     static_cast<long long>((*entry)->max)};
+    b.field->set(c, static_cast<double>(get_int<long long>(j, r)));
+  }
+
+  // The texts: the OD entry's length and characters (protocol::check_write_bytes).
+  for (const OdBinding& b : od_bindings()) {
+    if (!b.text || b.store_key.empty()) continue;
+    const std::string key(b.store_key);
+    if (!j.contains(key) && !required(key, version)) continue;
+    const json& v = field(j, key.c_str());
+    if (!v.is_string()) structural(key + " is not a string");
+    const auto text = v.get<std::string>();
+    const auto entry = protocol::find_entry(b.index, b.sub);
+    if (!entry) structural("internal: no OD entry for " + key);
+    if (static_cast<double>(text.size()) > (*entry)->max)
+      out_of_range(key + " is " + std::to_string(text.size()) + " bytes, more than " +
+                   std::to_string(static_cast<long long>((*entry)->max)));
+    if (!protocol::visible_text(text)) out_of_range(key + " holds a character outside 0x20..0x7E");
+    b.text->set(c, text);
+  }
+
+  // The write rules of the entries whose range alone says too little (od_bindings.cpp).
+  static constexpr std::array<const char*, 4> kTypeKeys{
+      "tilt_transmission_type", "accel_transmission_type", "raw_transmission_type",
+      "alarm_transmission_type"};
+  for (std::size_t i = 0; i < c.tpdo.size(); ++i) {
+    const auto t = c.tpdo[i].transmission_type;
+    if (t > 240 && t < 254)
+      out_of_range(std::string(kTypeKeys[i]) + " " + std::to_string(t) +
+                   " is reserved or unsupported (241..253)");
+  }
+  if (c.nmt_startup != 0 && c.nmt_startup != 4)
+    out_of_range("nmt_startup " + std::to_string(c.nmt_startup) + " is not 0 or 4");
+
+  c.modbus_baud = get_int<std::uint32_t>(j, kBaud);
+  if (std::find(kBauds.begin(), kBauds.end(), c.modbus_baud) == kBauds.end()) {
+    out_of_range("modbus_baud " + std::to_string(c.modbus_baud) + " is not a standard rate");
+  }
+  const json& parity = field(j, "modbus_parity");
+  if (!parity.is_string()) structural("modbus_parity is not a string");
+  const auto p = parity.get<std::string>();
+  if (p == "N") {
+    c.modbus_parity = Parity::kNone;
+  } else if (p == "E") {
+    c.modbus_parity = Parity::kEven;
+  } else if (p == "O") {
+    c.modbus_parity = Parity::kOdd;
+  } else {
+    out_of_range("modbus_parity \"" + p + "\" is not N, E or O");
+  }
+  return c;
+}
+
+void from_json(const json& j, DeviceConfig& out) {
+  out = config_from_json(j, 4);
+}
+
+std::string config_range_error(const DeviceConfig& c) {
+  // One path for both checks: a config is in range exactly when its JSON reads back.
+  try {
+    DeviceConfig back;
+    from_json(json(c), back);
+    return "";
+  } catch (const ConfigJsonError& e) {
+    return e.what();
+  }
+}
+
+}  // namespace inclino::device

@@ -1,0 +1,42 @@
+// `calibrate`, the device's current settings that the capture does not need (gateway/
+// calibration.hpp, step 1): the parameters and their CRC-32 (0x2100:1..13), the temperature
+// compensation (0x2102:1..7) and the filter (0x2002). They are read one at a time while the faces
+// settle and capture, so that a batch's find step carries only what the unlock and the capture
+// need (identity, mounting): sixteen units' finds are 40 SDO frames each instead of 82 on a bus
+// whose SDO budget is 1296 frames a second.
+#include <algorithm>
+
+#include "gateway/calibrate/calibration.hpp"
+
+namespace inclino::gateway {
+
+bool Calibration::read_current(bool all) {
+  while (current_reads_ < kCurrentReads) {
+    const int k = current_reads_;
+    std::uint32_t v = 0;
+    if (k < 12) {
+      float f = 0;
+      if (!sdo_ok(sdo_->read_float(0x2100, static_cast<std::uint8_t>(k + 1), f), "read parameters"))
+        return false;
+      old_params_[static_cast<std::size_t>(k)] = f;
+    } else if (k == 12) {
+      if (!sdo_ok(sdo_->read(0x2100, 13, crc_before_), "read parameters")) return false;
+    } else if (k < 20) {
+      const int i = k - 13;  // 0x2102:1 is an INTEGER16, :2..7 INTEGER32
+      if (!sdo_ok(sdo_->read(0x2102, static_cast<std::uint8_t>(i + 1), v), "read compensation"))
+        return false;
+      compensation_[static_cast<std::size_t>(i)] =
+          i == 0 ? static_cast<std::int16_t>(v) : static_cast<std::int32_t>(v);
+    } else {
+      if (!sdo_ok(sdo_->read(0x2002, 0, v), "read filter")) return false;
+      filter_window_ = std::max<int>(1, static_cast<int>(v));
+    }
+    if (++current_reads_ == kCurrentReads)
+      say("calibrate: node %d's parameters CRC-32 0x%08X, filter window %d\n", o_.node, crc_before_,
+          filter_window_);
+    if (!all) return true;
+  }
+  return true;
+}
+
+}  // namespace inclino::gateway

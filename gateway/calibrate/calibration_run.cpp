@@ -1,0 +1,557 @@
+// The calibration's steps in order (gateway/calibrate/calibration.hpp) and its failure path. The
+// capture is in calibration_capture.cpp, the verification in calibration_verify.cpp.
+#include <fmt/format.h>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdarg>
+#include <cstdio>
+#include <filesystem>
+#include <future>
+#include <iostream>
+#include <numbers>
+
+#include "calib/angles.hpp"
+#include "calib/certificate.hpp"
+#include "calib/decompose.hpp"
+#include "calib/mounting.hpp"
+#include "calib/solve.hpp"
+#include "calib/thermal.hpp"
+#include "gateway/calibrate/bus_plan.hpp"
+#include "gateway/calibrate/calibration.hpp"
+#include "gateway/calibrate/calibration_batch.hpp"
+#include "gateway/calibrate/calibration_record.hpp"
+#include "gateway/calibrate/capture_log.hpp"
+#include "app/exit_code.hpp"
+#include "app/version.hpp"
+#include "gateway/common.hpp"
+#include "gateway/master/nmt_master.hpp"
+#include "gateway/calibrate/rig.hpp"
+#include "protocol/frames.hpp"
+#include "protocol/object_dictionary.hpp"
+
+namespace inclino::gateway {
+
+namespace P = protocol;
+
+std::atomic<bool> g_calibrate_abort{false};
+
+std::int64_t calibrate_mono_ms() {
+  return steady_us() / 1000;
+}
+
+calib::RigAngles tilted_rig_angles(const Eigen::Vector3d& g0, double error_deg, std::mt19937& rng) {
+  Eigen::Vector3d g = g0;
+  if (error_deg != 0) {
+    std::uniform_real_distribution<double> angle(0, 2 * std::numbers::pi);
+    const Eigen::Vector3d any =
+        std::fabs(g0.x()) < 0.5 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+    const Eigen::Vector3d u = g0.cross(any).normalized();
+    const Eigen::Vector3d w = g0.cross(u);
+    const double a = angle(rng);
+    const Eigen::Vector3d axis = std::cos(a) * u + std::sin(a) * w;
+    g = Eigen::AngleAxisd(error_deg * std::numbers::pi / 180, axis) * g0;
+  }
+  const auto t = calib::compute_tilt(g, calib::AngleMode::full);  // the rig's angles (SPEC §8)
+  return {t.pitch_deg, t.roll_deg};
+}
+
+Calibration::Calibration(const CalibrateOptions& o, BatchLink* batch)
+    : o_(o), batch_(batch), rng_(o.rig_seed) {}
+
+Calibration::~Calibration() {
+  if (say_ != stderr) std::fclose(say_);
+}
+
+void Calibration::say(const char* format, ...) {
+  std::va_list args;
+  va_start(args, format);
+  std::vfprintf(say_, format, args);
+  va_end(args);
+  std::fflush(say_);
+}
+
+void Calibration::show_state(const std::string& text) {
+  if (batch_ != nullptr) batch_->set_state(o_.node, text);
+}
+
+void Calibration::table_turn(const char* step_key) {
+  if (batch_ == nullptr) return;
+  lap(step_key);
+  const auto arrived_ms = lap_ms_;  // the laps' clock: the waits add up to table_wait_ms
+  batch_->table_turn();
+  lap("table_wait_ms");
+  // When this unit came to the table (from the batch's start, the same clock for every unit)
+  // and how long it waited there: the last to come (waited about 0) is the one the batch waited
+  // for.
+  timings_["turns"].push_back({{"step", step_key},
+                               {"arrived_ms", arrived_ms - batch_->started_ms()},
+                               {"waited_ms", lap_ms_ - arrived_ms}});
+}
+
+void Calibration::report_streams(bool in_session) {
+  if (batch_ == nullptr) return;
+  BusPlanInput in;
+  in.odr_hz = kDeviceOdrHz;
+  batch_->set_streams(
+      o_.node,
+      in_session ? unit_stream_bits_per_s(in, raw_divider_now_, tilt_on_, accel_on_) : 0.0);
+}
+
+void Calibration::write_report(const std::vector<PositionResidual>& rows) {
+  if (o_.out_dir.empty()) return;
+  const std::string html = report_html(result_, rows);
+  std::ofstream(o_.out_dir + "/report.html") << html;
+  const auto a = html.find("<svg"), b = html.find("</svg>");
+  std::ofstream(o_.out_dir + "/report.svg") << html.substr(a, b + 6 - a) << "\n";
+}
+
+int Calibration::slow_raw_after_capture() {
+  // A batch's units need no Raw after their last capture: one frame a second. Slowed before the
+  // solve, the fast streams are mostly out of the SDO budget's windows (it integrates them) by
+  // the time sixteen units write, commit and verify at once.
+  if (!o_.quiet) return 0;
+  if (!sdo_ok(sdo_->write(0x2200, 5, 100, 1), "slow the Raw stream after the capture"))
+    return fail(failure_.first, failure_.second, kExitBus);
+  raw_divider_now_ = 100;
+  report_streams(true);
+  return 0;
+}
+
+const calib::Certificate& Calibration::certificate() {
+  if (!certificate_) {
+    certificate_ = certifying_.get();
+    result_["certificate"] = certificate_json(*certificate_);
+    say("%s", certificate_text(*certificate_).c_str());
+  }
+  return *certificate_;
+}
+
+int Calibration::fail(const std::string& step, const std::string& why, int code) {
+  // A failure after the solve keeps the certificate in result.json, as one before it never had.
+  if (certifying_.valid()) certificate();
+  // After Ctrl-C whichever step stopped (a wait that gave up, a transfer cut short) stopped
+  // because of it: the exit status says interrupted.
+  if (interrupted()) code = kExitInterrupted;
+  end_session();
+  report_streams(false);  // also when the session never started (its streams were announced)
+  if (batch_ != nullptr) result_["bus"]["sdo_budget_wait_ms"] = budget_wait_ms_;
+  say("calibrate: FAILED at step '%s': %s\n", step.c_str(), why.c_str());
+  say("calibrate: the device keeps its previous parameters\n");
+  result_["ok"] = false;
+  result_["failed_step"] = step;
+  result_["error"] = why;
+  timings_["total_ms"] = calibrate_mono_ms() - start_ms_;
+  result_["timings"] = timings_;
+  result_["duration_s"] = (calibrate_mono_ms() - start_ms_) / 1000.0;
+  show_state("FAILED at " + step + ": " + why + " (previous parameters kept)");
+  if (o_.json) std::cout << result_.dump(2) << std::endl;
+  if (!o_.out_dir.empty()) std::ofstream(o_.out_dir + "/result.json") << result_.dump(2) << "\n";
+  return code;
+}
+
+void Calibration::lap(const char* key) {
+  const auto now = calibrate_mono_ms();
+  timings_[key] = timings_.value(key, std::int64_t{0}) + (now - lap_ms_);
+  lap_ms_ = now;
+}
+
+void Calibration::end_session() {
+  if (!session_started_) return;
+  session_started_ = false;
+  sdo_->write(0x2200, 1, 0, 1);
+  sdo_->write(0x2300, 3, 0, 1);  // relock
+}
+
+int Calibration::run() {
+  const auto t0 = calibrate_mono_ms();
+  start_ms_ = t0;
+  lap_ms_ = t0;
+  result_ = {{"node", o_.node}, {"ok", false}};
+  if (!o_.out_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(o_.out_dir, ec);
+    if (ec) return fail("prepare", o_.out_dir + ": " + ec.message(), kExitInput);
+    log_.open(o_.out_dir + "/capture.log");
+    if (!log_) return fail("prepare", o_.out_dir + "/capture.log: cannot write", kExitInput);
+    if (batch_ != nullptr) {
+      say_ = std::fopen((o_.out_dir + "/calibrate.log").c_str(), "w");
+      if (say_ == nullptr) {
+        say_ = stderr;
+        return fail("prepare", o_.out_dir + "/calibrate.log: cannot write", kExitInput);
+      }
+    }
+  }
+  // The Raw frames' rate, which `solve --log` needs to replay the capture's decisions (and which
+  // the capture CRC covers with or without --out).
+  log_line(fmt::format("{}{}", kCaptureLogRatePrefix, kDeviceOdrHz / o_.raw_divider));
+  show_state("looking for node " + std::to_string(o_.node));
+  secret_ = read_secret(o_.secret_file);
+  if (!secret_) return fail("read secret", o_.secret_file, kExitInput);
+  sdo_bus_ = open_bus(o_.iface);
+  raw_bus_ = open_bus(o_.iface);
+  if (!sdo_bus_ || !raw_bus_) return fail("open bus", o_.iface, kExitBus);
+  const auto n = static_cast<std::uint32_t>(o_.node);
+  // The heartbeat, and the Tilt PDO that tells an operational node at once (nmt_master.hpp).
+  raw_bus_->set_filters({{P::kHeartbeatBase + n, 0x7FF}, {P::kTiltBase + n, 0x7FF}});
+  sdo_bus_->set_filters({{P::kSdoTxBase + n, 0x7FF}});
+  sdo_ = std::make_unique<SdoClient>(*sdo_bus_, o_.node, o_.sdo_timeout_ms);
+  if (batch_ != nullptr) sdo_->set_pacer([this] { budget_wait_ms_ += batch_->pace(); });
+
+  // 1. Find the node, read identity and the current parameters.
+  say("calibrate: looking for node %d on %s\n", o_.node, o_.iface.c_str());
+  // Raw frames are PDOs: the node must be operational. One in pre-operational (0x1F80 bit 2
+  // set) is started; a stopped one was stopped on purpose by a master, so it is left alone.
+  bool started = false;
+  auto state = ensure_operational(*raw_bus_, o_.node, 3000, started);
+  if (!state) {
+    // A J1939-only node (0x2700:1 = 1) sends no heartbeat but keeps SDO, and its Raw PDO
+    // while a calibration session runs: found by its answer.
+    std::uint32_t protocol = 0;
+    if (!sdo_->read(0x2700, 1, protocol) || protocol != 1)
+      return fail("find node", "no heartbeat from node " + std::to_string(o_.node), kExitBus);
+    say("calibrate: node %d runs J1939 only (no heartbeat): found over SDO\n", o_.node);
+    state = P::NmtState::kOperational;
+  }
+  if (*state == P::NmtState::kStopped)
+    return fail("find node",
+                "node " + std::to_string(o_.node) +
+                    " is NMT-stopped: send it NMT start (or pre-operational) first",
+                kExitBus);
+  if (*state != P::NmtState::kOperational)
+    return fail("find node", "node " + std::to_string(o_.node) + " did not become operational",
+                kExitBus);
+  if (started) say("calibrate: node %d was pre-operational; started it (NMT start)\n", o_.node);
+  std::uint32_t device_type = 0, serial = 0, revision = 0;
+  if (!sdo_ok(sdo_->read(0x1000, 0, device_type), "identity") ||
+      !sdo_ok(sdo_->read(0x1018, 4, serial), "identity") ||
+      !sdo_ok(sdo_->read(0x1018, 3, revision), "identity"))
+    return fail(failure_.first, failure_.second, kExitBus);
+  if (device_type != P::kDeviceType)
+    return fail("identity",
+                "device type 0x" + fmt::format("{:08X}", device_type) +
+                    " is not an inclinometer (0x0000019A)",
+                kExitBus);
+  result_["identity"] = {{"device_type", device_type}, {"serial", serial}, {"revision", revision}};
+  say("calibrate: node %d, serial %u\n", o_.node, serial);
+  // How the device turns raw samples into its reading: mounting (the rest while capturing).
+  std::uint32_t v = 0;
+  if (!sdo_ok(sdo_->read(0x2103, 6, v), "read mounting"))
+    return fail(failure_.first, failure_.second, kExitBus);
+  mapping_ = static_cast<int>(v);
+  Eigen::Vector3d rotation_rad;
+  for (std::uint8_t i = 0; i < 3; ++i) {
+    if (!sdo_ok(sdo_->read(0x2103, static_cast<std::uint8_t>(3 + i), v), "read mounting"))
+      return fail(failure_.first, failure_.second, kExitBus);
+    rotation_rad(i) = static_cast<std::int32_t>(v) * 1e-6;
+  }
+  rotation_ = calib::rotation_from_vector(rotation_rad);
+  result_["mounting"] = {{"mapping", mapping_}, {"name", calib::mapping_name(mapping_)}};
+  if (mapping_ != calib::kMappingIdentity)
+    say("calibrate: the sensor is mounted %s (0x2103:6): faces are named in housing "
+        "axes, solved in sensor axes\n",
+        calib::mapping_name(mapping_).c_str());
+
+  lap("find_ms");
+  // 2. Unlock, start the session, receive Raw.
+  show_state("unlock, start the session");
+  if (interrupted()) return fail("unlock", "interrupted (Ctrl-C)", kExitInterrupted);
+  serial_ = serial;
+  if (!sdo_->unlock(secret_->bytes()))
+    return fail("unlock", sdo_->failure().text + " (wrong secret?)", kExitFailed);
+  // Raw frames from the session's first (seq 0) on: the filter is set before the start.
+  raw_bus_->set_filters(
+      {{P::kRawBase + n, 0x7FF}, {P::kHeartbeatBase + n, 0x7FF}, {P::kEmcyBase + n, 0x7FF}});
+  // Tilt frames queued while the node was found are not the capture's: dropped (no Raw frame
+  // can be among them before the session starts).
+  for (bus::RxFrame rx; raw_bus_->receive(rx, 0) == bus::BusStatus::kOk;) {
+  }
+  // The session's streams join the batch's budget before the request that starts them.
+  raw_divider_now_ = o_.raw_divider;
+  tilt_on_ = accel_on_ = !o_.quiet;
+  report_streams(true);
+  if (!sdo_ok(sdo_->write(0x2200, 1, 1, 1), "start session")) {
+    sdo_->write(0x2300, 3, 0, 1);  // relock: the unlock must not outlive a failed start
+    return fail(failure_.first, failure_.second, kExitBus);
+  }
+  session_started_ = true;
+  if (!sdo_ok(sdo_->read(0x2200, 2, token_), "start session (token)"))
+    return fail(failure_.first, failure_.second, kExitBus);
+  if (token_ == 0) return fail("start session", "the device returned session token 0", kExitBus);
+  // A batch's bus plan: the settings end with the session on the device, however it ends.
+  if (o_.quiet && !sdo_ok(sdo_->write(0x2200, 6, 3, 1), "start session (pause Tilt, Accel)"))
+    return fail(failure_.first, failure_.second, kExitBus);
+  if (o_.raw_divider > 1 &&
+      !sdo_ok(sdo_->write(0x2200, 5, static_cast<std::uint32_t>(o_.raw_divider), 1),
+              "start session (Raw divider)"))
+    return fail(failure_.first, failure_.second, kExitBus);
+  result_["bus"] = {{"raw_divider", o_.raw_divider},
+                    {"raw_hz", kDeviceOdrHz / o_.raw_divider},
+                    {"tilt_accel_paused", o_.quiet}};
+  last_keepalive_ms_ = calibrate_mono_ms();
+  lap("unlock_ms");
+
+  // 3. The six faces (and with --second-temperature, again there).
+  std::optional<double> t1, t2;
+  if (const int rc = capture_round(1, o_.temperature_c, t1); rc != 0) return rc;
+  if (!o_.second_temperature_c)
+    if (const int rc = slow_raw_after_capture(); rc != 0) return rc;
+  if (!read_current(true)) return fail(failure_.first, failure_.second, kExitBus);  // any left
+  lap("capture_ms");
+  result_["capture"] = {
+      {"samples", ctl_->samples()},          {"lost_samples", ctl_->lost_samples()},
+      {"raw_lost", stream_.lost()},          {"raw_corrupt", stream_.corrupt()},
+      {"raw_repeated", stream_.repeated()},  {"faces_refused", faces_refused_},
+      {"restarts", ctl_->status().restarts}, {"seconds", o_.seconds}};
+  if (t1) result_["capture"]["temperature_c"] = *t1;
+  if (o_.rig == "sim")
+    result_["rig"] = {{"error_deg", o_.rig_error_deg}, {"placements", placements_}};
+
+  // 4. Solve and judge.
+  show_state("solve and judge");
+  const auto sol = calib::solve(ctl_->capture(), o_.nominal_lsb_per_g);
+  calib::FitnessLimits limits;
+  limits.params.nominal_lsb_per_g = o_.nominal_lsb_per_g;
+  limits.max_placement_deg = o_.max_placement_deg;
+  limits.fixture_tolerance_deg = o_.fixture_tolerance_deg;
+  limits.min_samples = min_frames_per_face(limits.min_samples, o_.raw_divider);
+  const auto verdict = calib::assess(ctl_->capture(), sol, limits);
+  calib::CertificateOptions co;
+  co.fixture_tolerance_deg = o_.fixture_tolerance_deg;
+  // The certificate, most of this step's CPU (50 000 tilt evaluations), is computed beside the
+  // write, commit and compensation, which wait on the bus; the verification needs it first. It
+  // works on copies (a second temperature round replaces the capture).
+  certifying_ =
+      std::async(std::launch::async, [capture = ctl_->capture(), sol, placement = verdict.placement,
+                                      co] { return calib::certify(capture, sol, placement, co); });
+  const auto rows = residuals(ctl_->capture(), calib::from_params(old_params_), sol.fit.X);
+  result_["residuals"] = residuals_json(rows);
+  result_["quality"] = {{"condition_number", sol.fit.condition_number},
+                        {"rms_residual_mg", sol.rms_residual_mg}};
+  result_["placement"] = placement_json(verdict.placement);
+  result_["max_placement_deg"] = o_.max_placement_deg;
+  say("\n%s", placement_text(verdict.placement, o_.max_placement_deg).c_str());
+  result_["verdict"] = verdict_json(verdict);
+  lap("solve_ms");
+  if (!verdict.fit()) {
+    certificate();  // the refused calibration's report shows it too
+    const std::string why = verdict_text(verdict);
+    result_["failed_step"] = "fitness";
+    result_["error"] = "the calibration is refused:" + why;
+    write_report(rows);  // the refused calibration's report, with its placement and certificate
+    return fail("fitness", "the calibration is refused:" + why, kExitFailed);
+  }
+  // 4b. The second temperature: the six faces again, their own verdict, the slopes.
+  std::optional<calib::ThermalFit> thermal;
+  if (o_.second_temperature_c) {
+    if (!t1)
+      return fail("second temperature", "the device reports no temperature (0x2020:4 = 0x8000)",
+                  kExitFailed);
+    if (const int rc = capture_round(2, o_.second_temperature_c, t2); rc != 0) return rc;
+    if (const int rc = slow_raw_after_capture(); rc != 0) return rc;
+    lap("capture_ms");
+    if (!t2)
+      return fail("second temperature", "the device reports no temperature (0x2020:4 = 0x8000)",
+                  kExitFailed);
+    const auto sol2 = calib::solve(ctl_->capture(), o_.nominal_lsb_per_g);
+    const auto verdict2 = calib::assess(ctl_->capture(), sol2, limits);
+    result_["second_temperature"] = {{"temperature_c", *t2},
+                                     {"samples", ctl_->samples()},
+                                     {"quality",
+                                      {{"condition_number", sol2.fit.condition_number},
+                                       {"rms_residual_mg", sol2.rms_residual_mg}}},
+                                     {"placement", placement_json(verdict2.placement)},
+                                     {"verdict", verdict_json(verdict2)}};
+    if (!verdict2.fit())
+      return fail("fitness at the second temperature",
+                  "the calibration is refused:" + verdict_text(verdict2), kExitFailed);
+    thermal = calib::fit_thermal(sol.fit.X, *t1, sol2.fit.X, *t2);
+    nlohmann::json& tj = result_["thermal"];
+    tj = {{"ok", thermal->ok},
+          {"reference_c", *t1},
+          {"second_c", *t2},
+          {"cross_term", thermal->cross_term},
+          {"offset_lsb_per_c",
+           {thermal->model.offset_lsb_per_c(0), thermal->model.offset_lsb_per_c(1),
+            thermal->model.offset_lsb_per_c(2)}},
+          {"gain_ppm_per_c",
+           {thermal->model.gain_per_c(0) * 1e6, thermal->model.gain_per_c(1) * 1e6,
+            thermal->model.gain_per_c(2) * 1e6}}};
+    if (!thermal->ok) {
+      tj["reason"] = thermal->reason;
+      return fail("temperature fit", thermal->reason, kExitFailed);
+    }
+    say("\ncalibrate: temperature slopes from %.2f and %.2f degC: offset %.4f %.4f %.4f "
+        "LSB/degC, gain %.2f %.2f %.2f ppm/degC (cross term %.2g)\n",
+        *t1, *t2, thermal->model.offset_lsb_per_c(0), thermal->model.offset_lsb_per_c(1),
+        thermal->model.offset_lsb_per_c(2), thermal->model.gain_per_c(0) * 1e6,
+        thermal->model.gain_per_c(1) * 1e6, thermal->model.gain_per_c(2) * 1e6,
+        thermal->cross_term);
+  }
+  if (o_.rig == "sim")  // the second round's placements join it
+    result_["rig"] = {{"error_deg", o_.rig_error_deg}, {"placements", placements_}};
+  seal_capture_log();  // the last face is in: capture.log is what the calibration was solved from
+  const auto params = calib::to_params(sol.fit.X);
+  std::array<float, 12> staged{};
+  for (std::size_t i = 0; i < 12; ++i) {
+    staged[i] = static_cast<float>(params[i]);
+    result_["params"][std::string(calib::param_name(i))] = staged[i];
+  }
+  for (int r = 0; r < 4; ++r)
+    result_["X"].push_back({sol.fit.X(r, 0), sol.fit.X(r, 1), sol.fit.X(r, 2)});
+  lap("solve_ms");  // the second round's solve and the thermal fit, with the first solve
+  // 5. Write, commit, read back the CRC.
+  show_state("write, commit");
+  if (interrupted()) return fail("write", "interrupted (Ctrl-C)", kExitInterrupted);
+  for (std::uint8_t i = 0; i < 12; ++i)
+    if (!sdo_ok(sdo_->write_float(0x2100, static_cast<std::uint8_t>(i + 1), staged[i]), "write"))
+      return fail(failure_.first, failure_.second, kExitBus);
+  lap("write_ms");
+  const std::uint32_t crc = P::calib_crc32(staged);
+  if (interrupted()) return fail("commit", "interrupted (Ctrl-C)", kExitInterrupted);
+  if (!sdo_ok(sdo_->write(0x2100, 14, crc, 4), "commit"))
+    return fail(failure_.first, failure_.second, kExitFailed);
+  std::uint32_t crc_live = 0;
+  if (!sdo_ok(sdo_->read(0x2100, 13, crc_live), "verify"))
+    return fail(failure_.first, failure_.second, kExitBus);
+  if (crc_live != crc)
+    return fail(
+        "verify",
+        fmt::format("live CRC-32 0x{:08X} differs from the written 0x{:08X}", crc_live, crc),
+        kExitFailed);
+  lap("commit_ms");
+  // 5b. Temperature compensation: referred to this capture's temperature, the slopes from the
+  // fit or kept (they belong to the part, the reference to the calibration).
+  if (t1) {
+    compensation_[0] = static_cast<std::int32_t>(std::lround(*t1 * 100.0));
+    if (thermal)
+      for (int i = 0; i < 3; ++i) {
+        compensation_[static_cast<std::size_t>(1 + i)] =
+            static_cast<std::int32_t>(std::lround(thermal->model.offset_lsb_per_c(i) * 1e6));
+        compensation_[static_cast<std::size_t>(4 + i)] =
+            static_cast<std::int32_t>(std::lround(thermal->model.gain_per_c(i) * 1e9));
+      }
+    for (std::uint8_t i = 0; i < 7; ++i)
+      if (!sdo_ok(sdo_->write(0x2102, static_cast<std::uint8_t>(i + 1),
+                              static_cast<std::uint32_t>(compensation_[i]), i == 0 ? 2 : 4),
+                  "write compensation"))
+        return fail(failure_.first, failure_.second, kExitFailed);
+    result_["compensation"] = compensation_;
+  }
+
+  lap("compensation_ms");
+  const calib::Certificate& cert = certificate();
+  lap("solve_ms");  // the certificate's wait, if it was not done yet
+  // 5c. Verification positions, on the committed calibration.
+  show_state("verification positions");
+  std::vector<VerifyResult> checks;
+  const int verified = verify_positions(cert.valid ? cert.p95_high_deg : 0.0, checks);
+  nlohmann::json vj = nlohmann::json::array();
+  double worst_deg = 0;
+  for (const auto& c : checks) {
+    worst_deg = std::max(worst_deg, c.error_deg);
+    vj.push_back({{"pitch_deg", c.target.pitch_deg},
+                  {"roll_deg", c.target.roll_deg},
+                  {"measured_pitch_deg", c.pitch_deg},
+                  {"measured_roll_deg", c.roll_deg},
+                  {"error_deg", c.error_deg},
+                  {"noise_deg", c.noise_deg},
+                  {"limit_deg", c.limit_deg},
+                  {"pass", c.pass}});
+  }
+  result_["verification"] = vj;
+  lap("verify_positions_ms");
+  if (verified < 0) return fail(failure_.first, failure_.second, kExitBus);
+  if (verified == 0) {
+    result_["failed_step"] = "verify positions";
+    write_report(rows);  // the refused calibration's report, with its verification table
+    return fail("verify positions",
+                fmt::format("a verification position reads {:.3f} deg off, over its limit: not "
+                            "stored",
+                            worst_deg),
+                kExitFailed);
+  }
+
+  // 5d. The certificate 0x2101 (0.001 deg), describing this calibration's CRC.
+  double placement_deg = 0;
+  for (const auto& pp : verdict.placement.pairs)
+    placement_deg = std::max(placement_deg, pp.angle_deg);
+  auto mdeg = [](double deg) {
+    return static_cast<std::uint32_t>(std::clamp<long>(std::lround(deg * 1000.0), 0, 65534));
+  };
+  const std::array<std::uint32_t, 6> cert_od{
+      mdeg(cert.sigma_deg),    mdeg(cert.p95_deg),
+      mdeg(cert.p95_high_deg), mdeg(cert.fixture_tolerance_deg),
+      mdeg(placement_deg),     checks.empty() ? 0xFFFFu : mdeg(worst_deg)};
+  for (std::uint8_t i = 0; i < 6; ++i)
+    if (!sdo_ok(sdo_->write(0x2101, static_cast<std::uint8_t>(i + 1), cert_od[i], 2),
+                "write certificate"))
+      return fail(failure_.first, failure_.second, kExitFailed);
+  const auto made_s =
+      static_cast<std::uint32_t>(std::chrono::duration_cast<std::chrono::seconds>(
+                                     std::chrono::system_clock::now().time_since_epoch())
+                                     .count());
+  if (!sdo_ok(sdo_->write(0x2101, 7, crc, 4), "write certificate") ||
+      !sdo_ok(sdo_->write(0x2101, 8, made_s, 4), "write certificate"))
+    return fail(failure_.first, failure_.second, kExitFailed);
+  result_["calibrated_at_s"] = made_s;
+  result_["certificate_od"] = cert_od;
+  // 5e. The traceability record 0x2101:9..15.
+  if (const int rc = write_record(t1, sol.rms_residual_mg, rows); rc != 0) return rc;
+
+  lap("certificate_ms");
+  if (interrupted()) return fail("store", "interrupted (Ctrl-C)", kExitInterrupted);
+  show_state("store");
+  // The store fsyncs on the device: allow it more than a plain SDO transfer.
+  sdo_->set_timeout_ms(std::max(5000, o_.sdo_timeout_ms));
+  const bool stored = sdo_->write(0x1010, 1, P::kStoreSignature, 4);
+  sdo_->set_timeout_ms(o_.sdo_timeout_ms);
+  if (!stored) {
+    if (sdo_->failure().error == P::Error::kTimeout) {
+      std::uint32_t live = 0;
+      if (sdo_->read(0x2100, 13, live) && live == crc)
+        return fail("store",
+                    "no answer to the store request; the device runs the new parameters "
+                    "(CRC-32 " +
+                        fmt::format("0x{:08X}", crc) +
+                        ") but whether they "
+                        "are stored is unknown: read 0x2100:13 after a restart",
+                    kExitBus);
+    }
+    return fail("store", sdo_->failure().text, kExitFailed);
+  }
+  // A store inside the session ends it and relocks the device: nothing left to stop.
+  session_started_ = false;
+  report_streams(false);
+  result_["bus"]["sdo_budget_wait_ms"] = budget_wait_ms_;
+  result_["crc32"] = crc;
+  result_["ok"] = true;
+  lap("store_ms");
+  result_["duration_s"] = (calibrate_mono_ms() - t0) / 1000.0;
+  timings_["total_ms"] = calibrate_mono_ms() - t0;
+  result_["timings"] = timings_;
+
+  // 6. Report.
+  show_state(fmt::format("stored, CRC-32 0x{:08X} (was 0x{:08X}), p95 {:.3f} deg", crc, crc_before_,
+                         cert.p95_deg));
+  say("\ncalibrate: stored, CRC-32 0x%08X (was 0x%08X)\n", crc, crc_before_);
+  say("%-8s %8s  %-28s %-28s %10s %10s\n", "position", "samples", "residual before x,y,z mg",
+      "residual after x,y,z mg", "|g| before", "|g| after");
+  for (const auto& r : rows)
+    say("%-8s %8llu  %8.2f %8.2f %8.2f   %8.3f %8.3f %8.3f   %9.2f %9.3f\n",
+        std::string(calib::position_name(r.position)).c_str(),
+        static_cast<unsigned long long>(r.samples), r.before_mg[0], r.before_mg[1], r.before_mg[2],
+        r.after_mg[0], r.after_mg[1], r.after_mg[2], r.g_error_before_mg, r.g_error_after_mg);
+  if (!o_.out_dir.empty()) {
+    std::ofstream(o_.out_dir + "/result.json") << result_.dump(2) << "\n";
+    write_report(rows);
+    say("calibrate: kept %s/{capture.log,result.json,report.html,report.svg}\n",
+        o_.out_dir.c_str());
+  }
+  if (o_.json) std::cout << result_.dump(2) << std::endl;
+  return kExitOk;
+}
+
+}  // namespace inclino::gateway

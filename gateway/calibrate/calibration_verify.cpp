@@ -1,0 +1,182 @@
+// `calibrate`, the verification positions after the commit (gateway/calibrate/calibration.hpp step 5, the
+// judgement in gateway/calibrate/verify_positions.hpp): the device's own calibrated reading 0x2020, taken
+// a filter window (0x2002) apart so that the snapshots are independent, once it is still near
+// the position. The readings come from the Accel TPDO (0x280 + node maps 0x2020:1..4) when it
+// runs, every n-th frame with n = ceil(filter window * 10 ms / 0x1801:5): reading them over SDO
+// (three exchanges a snapshot, ten a second) from sixteen units of a batch would put more on the
+// bus than their Raw streams. With the Accel TPDO off, over SDO, paced by the Raw frames.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <string>
+
+#include "calib/angles.hpp"
+#include "gateway/calibrate/calibration.hpp"
+#include "gateway/calibrate/rig.hpp"
+#include "protocol/frames.hpp"
+#include "sim/rig.hpp"
+
+namespace inclino::gateway {
+
+namespace {
+
+constexpr std::size_t kSnapshots = 10;  // per position: 10 filter windows (1 s at the defaults)
+constexpr double kStillG = 0.002;       // every snapshot within 2 mg of their mean
+constexpr double kNearDeg = 5.0;        // and the mean within 5 deg of the position
+
+std::string still_timeout(const VerifyTarget& t, int seconds) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf,
+                "no still reading within %.0f deg of pitch %.1f, roll %.1f in %d s (is the "
+                "device there and still?)",
+                kNearDeg, t.pitch_deg, t.roll_deg, seconds);
+  return buf;
+}
+
+}  // namespace
+
+Calibration::FrameWait Calibration::next_frame(std::uint32_t id, std::int64_t deadline_ms,
+                                               bus::RxFrame& rx) {
+  while (calibrate_mono_ms() < deadline_ms) {
+    if (!keep_alive()) return FrameWait::kFailed;
+    if (raw_bus_->receive(rx, 50) == bus::BusStatus::kOk && rx.frame.id == id)
+      return FrameWait::kFrame;
+  }
+  return FrameWait::kTimeout;
+}
+
+bool Calibration::wait_samples(int samples) {
+  // One Raw frame per raw_divider_now_ samples; frames queued before the call are older samples.
+  for (bus::RxFrame rx; raw_bus_->receive(rx, 0) == bus::BusStatus::kOk;) {
+  }
+  const int frames = (samples + raw_divider_now_ - 1) / raw_divider_now_;
+  const auto raw_id = static_cast<std::uint32_t>(protocol::kRawBase + o_.node);
+  const auto deadline = calibrate_mono_ms() + 5000;
+  for (int seen = 0; seen < frames; ++seen) {
+    bus::RxFrame rx;
+    const FrameWait got = next_frame(raw_id, deadline, rx);
+    if (got == FrameWait::kTimeout)
+      failure_ = {"verify positions", "the device's Raw frames stopped"};
+    if (got != FrameWait::kFrame) return false;
+  }
+  return true;
+}
+
+bool Calibration::start_snapshots() {
+  accel_every_ = 0;
+  std::uint32_t cob_id = 0, period_ms = 0;
+  if (!sdo_ok(sdo_->read(0x1801, 1, cob_id), "verify (Accel TPDO)") ||
+      !sdo_ok(sdo_->read(0x1801, 5, period_ms), "verify (Accel period)"))
+    return false;
+  if ((cob_id & 0x80000000u) != 0 || period_ms == 0) return true;  // off: over SDO
+  if (o_.quiet) {
+    accel_on_ = true;
+    report_streams(true);  // before the request that raises them
+    if (!sdo_ok(sdo_->write(0x2200, 6, 1, 1), "verify (resume Accel)")) return false;
+  }
+  accel_every_ = std::max(1, static_cast<int>(std::ceil(filter_window_ * 10.0 / period_ms)));
+  const auto n = static_cast<std::uint32_t>(o_.node);
+  raw_bus_->set_filters({{protocol::kRawBase + n, 0x7FF},
+                         {protocol::kAccelBase + n, 0x7FF},
+                         {protocol::kHeartbeatBase + n, 0x7FF},
+                         {protocol::kEmcyBase + n, 0x7FF}});
+  // A node that sends no Accel frame although 0x1801 says it should (a J1939-only node sends
+  // no TPDO but Raw) is read over SDO.
+  const auto deadline = calibrate_mono_ms() + std::max<std::int64_t>(1000, 3 * period_ms);
+  bus::RxFrame rx;
+  const FrameWait first = next_frame(protocol::kAccelBase + n, deadline, rx);
+  if (first != FrameWait::kTimeout) return first == FrameWait::kFrame;
+  say("calibrate: no Accel frame from the node: verification readings over SDO\n");
+  accel_every_ = 0;
+  return true;
+}
+
+bool Calibration::snapshot(Eigen::Vector3d& g_housing) {
+  Eigen::Vector3d body;
+  if (accel_every_ > 0) {
+    const auto accel_id = static_cast<std::uint32_t>(protocol::kAccelBase + o_.node);
+    const auto deadline = calibrate_mono_ms() + 5000;
+    for (int seen = 0; seen < accel_every_;) {
+      bus::RxFrame rx;
+      const FrameWait got = next_frame(accel_id, deadline, rx);
+      if (got == FrameWait::kTimeout)
+        failure_ = {"verify positions", "the device's Accel frames stopped"};
+      if (got != FrameWait::kFrame) return false;
+      const auto a = protocol::decode_accel(o_.node, rx.frame);
+      if (!a) continue;  // a corrupt frame is no reading
+      if (++seen == accel_every_) body = {a->ax_g, a->ay_g, a->az_g};
+    }
+  } else {
+    if (!wait_samples(filter_window_)) return false;
+    for (std::uint8_t i = 0; i < 3; ++i) {
+      std::uint32_t v = 0;
+      if (!sdo_ok(sdo_->read(0x2020, static_cast<std::uint8_t>(i + 1), v), "verify (0x2020)"))
+        return false;
+      body(i) = static_cast<std::int16_t>(v) * 1e-4;  // 0.1 mg
+    }
+  }
+  g_housing = rotation_.transpose() * body;
+  return true;
+}
+
+int Calibration::verify_positions(double predicted_deg, std::vector<VerifyResult>& out) {
+  const double rig_error = o_.rig_verify_error_deg;
+  const double tolerance = o_.verify_tolerance_deg.value_or(o_.rig == "sim" ? 0.0 : 0.1);
+  if (!o_.verify.empty())
+    say("\ncalibrate: verification positions (not used by the solve): limit = "
+        "certificate %.3f + tolerance %.3f + 3 noise + %.4f deg\n",
+        predicted_deg, tolerance, kVerifyResolutionDeg);
+  if (!o_.verify.empty() && !start_snapshots()) return -1;
+  for (const VerifyTarget& t : o_.verify) {
+    if (interrupted()) {
+      failure_ = {"verify positions", "interrupted (Ctrl-C)"};
+      return -1;
+    }
+    const auto timeout_ms = o_.rig == "sim" ? 30000 : 300000;
+    if (o_.rig == "sim") {
+      table_turn("verify_positions_ms");  // a batch's units turn together
+      const auto angles =
+          tilted_rig_angles(*sim::rig_gravity(t.pitch_deg, t.roll_deg), rig_error, rng_);
+      if (!sdo_ok(move_rig(*sdo_, angles.pitch_deg, angles.roll_deg), "verify (rig)")) return -1;
+    } else {
+      say("calibrate: place the device at pitch %.1f, roll %.1f deg (flat, or on the "
+          "block) and hold it still\n",
+          t.pitch_deg, t.roll_deg);
+    }
+    // The last kSnapshots readings, once still and near the position.
+    std::vector<Eigen::Vector3d> snaps;
+    const auto deadline = calibrate_mono_ms() + timeout_ms;
+    for (;;) {
+      if (interrupted() || calibrate_mono_ms() > deadline) {
+        failure_ = {"verify positions",
+                    interrupted() ? "interrupted (Ctrl-C)" : still_timeout(t, timeout_ms / 1000)};
+        return -1;
+      }
+      Eigen::Vector3d g;
+      if (!snapshot(g)) return -1;
+      snaps.push_back(g);
+      if (snaps.size() > kSnapshots) snaps.erase(snaps.begin());
+      if (snaps.size() < kSnapshots) continue;
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (const auto& s : snaps) mean += s / static_cast<double>(kSnapshots);
+      bool still = true;
+      for (const auto& s : snaps) still = still && (s - mean).norm() <= kStillG;
+      const auto tilt = calib::compute_tilt(mean, calib::AngleMode::horizon);
+      const bool near = std::fabs(tilt.pitch_deg - t.pitch_deg) <= kNearDeg &&
+                        std::fabs(tilt.roll_deg - t.roll_deg) <= kNearDeg;
+      if (still && near) break;
+    }
+    const VerifyResult r = judge_position(t, snaps, predicted_deg, tolerance);
+    say("calibrate: verify pitch %7.2f roll %7.2f: reads %8.3f %8.3f, error %.3f deg "
+        "(limit %.3f): %s\n",
+        t.pitch_deg, t.roll_deg, r.pitch_deg, r.roll_deg, r.error_deg, r.limit_deg,
+        r.pass ? "pass" : "FAIL");
+    out.push_back(r);
+  }
+  for (const VerifyResult& r : out)
+    if (!r.pass) return 0;
+  return 1;
+}
+
+}  // namespace inclino::gateway

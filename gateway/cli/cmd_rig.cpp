@@ -1,0 +1,46 @@
+// `rig --can IFACE --node N --pitch P --roll R [--temperature T]`: moves a simulated device
+// (object 0x5F00, SPEC section 8).
+#include <cstdio>
+
+#include "gateway/cli/commands.hpp"
+#include "gateway/common.hpp"
+#include "gateway/calibrate/rig.hpp"
+#include "gateway/master/sdo_client.hpp"
+
+namespace inclino::gateway {
+
+void add_rig_command(CLI::App& app, int& exit_code) {
+  auto* sub = app.add_subcommand("rig", "Move a simulated device's rig (object 0x5F00)");
+  sub->footer(
+      "Examples:\n"
+      "  inclino-gateway rig --can vcan0 --node 1 --pitch 30 --roll -10\n"
+      "  inclino-gateway rig --can vcan0 --pitch 180 --roll 0     # upside down");
+  struct Opts {
+    std::string iface = "vcan0";
+    int node = 1;
+    double pitch = 0, roll = 0;
+    std::optional<double> temperature;
+  };
+  auto o = std::make_shared<Opts>();
+  add_can_options(sub, o->iface, o->node);
+  sub->add_option("--pitch", o->pitch, "rig pitch, deg (full-mode angles)")->required();
+  sub->add_option("--roll", o->roll, "rig roll, deg")->required();
+  sub->add_option("--temperature", o->temperature, "sensor temperature, degC");
+  sub->callback([o, &exit_code] {
+    auto bus = open_bus(o->iface);
+    if (!bus) {
+      exit_code = kExitBus;
+      return;
+    }
+    bus->set_filters({{0x580u + static_cast<unsigned>(o->node), 0x7FF}});
+    SdoClient sdo(*bus, o->node);
+    bool ok = move_rig(sdo, o->pitch, o->roll);
+    if (ok && o->temperature) ok = sdo.write_float(0x5F00, 3, static_cast<float>(*o->temperature));
+    if (!ok) {
+      std::fprintf(stderr, "rig: %s\n", sdo.failure().text.c_str());
+      exit_code = sdo.failure().abort_code == 0x06090030 ? kExitUsage : kExitBus;
+    }
+  });
+}
+
+}  // namespace inclino::gateway

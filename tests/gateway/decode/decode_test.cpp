@@ -1,0 +1,606 @@
+// `decode`: E2E verdicts per stream, signal values and the JSON/CSV lines, from frames encoded
+// by hand from docs/protocol.md and docs/j1939.md. CRC bytes: docs/protocol.md's worked example
+// (181#D204C9FD010300B4), the others computed with a separate Python CRC-8/SAE-J1850 (poly 0x1D,
+// init 0xFF, xorout 0xFF; check("123456789") = 0x4B), not with protocol/e2e.
+#include "gateway/decode/decode.hpp"
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "gateway/cli/commands.hpp"
+#include "protocol/candump.hpp"
+
+namespace {
+
+using inclino::gateway::Decoded;
+using inclino::gateway::E2e;
+using inclino::gateway::FrameKind;
+using inclino::gateway::LogDecoder;
+using inclino::gateway::LogLine;
+using inclino::gateway::LogStats;
+using inclino::protocol::CanFrame;
+
+CanFrame frame(std::string_view candump_id_data) {
+  const auto line =
+      inclino::protocol::parse_candump("(1.000000) can0 " + std::string(candump_id_data));
+  EXPECT_TRUE(line.has_value()) << candump_id_data;
+  return line ? line->frame : CanFrame{};
+}
+
+// Tilt node 1, pitch 12.34, roll -5.67, status 1 and the counter in the name.
+constexpr const char* kTiltC3 = "181#D204C9FD010300B4";
+constexpr const char* kTiltC4 = "181#D204C9FD0104004D";
+constexpr const char* kTiltC5BadCrc = "181#D204C9FD0105004D";  // counter 5, CRC of counter 4
+constexpr const char* kTiltC7 = "181#D204C9FD01070099";
+constexpr const char* kTiltC8 = "181#D204C9FD0108003A";
+
+TEST(Decode, TiltVerdictsRepeatedCorruptedLostThenOkAgain) {
+  LogDecoder dec;
+  Decoded d;
+  struct Step {
+    const char* frame;
+    E2e verdict;
+    int lost;
+  };
+  const std::vector<Step> steps = {{kTiltC3, E2e::kOk, 0},   {kTiltC3, E2e::kRepeated, 0},
+                                   {kTiltC4, E2e::kOk, 0},   {kTiltC5BadCrc, E2e::kCrc, 0},
+                                   {kTiltC7, E2e::kLost, 2}, {kTiltC8, E2e::kOk, 0}};
+  for (const auto& s : steps) {
+    ASSERT_TRUE(dec.decode(frame(s.frame), d)) << s.frame;
+    EXPECT_EQ(d.kind, FrameKind::kTilt);
+    EXPECT_EQ(d.address, 1);
+    EXPECT_EQ(d.e2e, s.verdict) << s.frame;
+    EXPECT_EQ(d.lost, s.lost) << s.frame;
+    EXPECT_EQ(d.valid, s.verdict != E2e::kCrc) << s.frame;  // no values from a corrupted frame
+  }
+  const auto& st = dec.stats(FrameKind::kTilt, 1);
+  EXPECT_EQ(st.frames, 6u);
+  EXPECT_EQ(st.ok, 3u);
+  EXPECT_EQ(st.repeated, 1u);
+  EXPECT_EQ(st.crc, 1u);
+  EXPECT_EQ(st.gaps, 1u);
+  EXPECT_EQ(st.lost_frames, 2u);
+}
+
+TEST(Decode, TiltValuesFromTheWorkedExample) {
+  LogDecoder dec;
+  Decoded d;
+  ASSERT_TRUE(dec.decode(frame(kTiltC3), d));
+  EXPECT_DOUBLE_EQ(d.tilt.pitch_deg, 12.34);
+  EXPECT_DOUBLE_EQ(d.tilt.roll_deg, -5.67);
+  EXPECT_EQ(d.tilt.status, 1);
+  EXPECT_EQ(d.tilt.counter, 3);
+}
+
+TEST(Decode, StreamsAreKeptPerNodeAndFrameType) {
+  LogDecoder dec;
+  Decoded d;
+  ASSERT_TRUE(dec.decode(frame(kTiltC3), d));
+  // Alarm of node 3 (pitch 15.00, roll -0.50, bits 1, counter 0): its own stream, first frame ok.
+  ASSERT_TRUE(dec.decode(frame("483#DC05CEFF010000FF"), d));
+  EXPECT_EQ(d.kind, FrameKind::kAlarm);
+  EXPECT_EQ(d.address, 3);
+  EXPECT_EQ(d.e2e, E2e::kOk);
+  EXPECT_EQ(d.alarm.bits, 1);
+  EXPECT_DOUBLE_EQ(d.alarm.pitch_deg, 15.0);
+  EXPECT_DOUBLE_EQ(d.alarm.roll_deg, -0.5);
+  // Node 1's Tilt stream did not see the Alarm: counter 4 follows 3.
+  ASSERT_TRUE(dec.decode(frame(kTiltC4), d));
+  EXPECT_EQ(d.e2e, E2e::kOk);
+  EXPECT_EQ(dec.stats(FrameKind::kAlarm, 3).frames, 1u);
+  EXPECT_EQ(dec.stats(FrameKind::kTilt, 1).frames, 2u);
+}
+
+TEST(Decode, RawCounterWrapsAt256AndGapsAreLost) {
+  LogDecoder dec;
+  Decoded d;
+  // Raw node 2: ax 100, ay -100, az 16384 LSB; counters 255, 0 (the wrap), 2 (one lost).
+  ASSERT_TRUE(dec.decode(frame("382#64009CFF0040FFF8"), d));
+  EXPECT_EQ(d.e2e, E2e::kOk);
+  EXPECT_EQ(d.raw.ax_lsb, 100);
+  EXPECT_EQ(d.raw.ay_lsb, -100);
+  EXPECT_EQ(d.raw.az_lsb, 16384);
+  EXPECT_EQ(d.raw.sample_counter, 255);
+  ASSERT_TRUE(dec.decode(frame("382#64009CFF0040003C"), d));
+  EXPECT_EQ(d.e2e, E2e::kOk);
+  ASSERT_TRUE(dec.decode(frame("382#64009CFF00400206"), d));
+  EXPECT_EQ(d.e2e, E2e::kLost);
+  EXPECT_EQ(d.lost, 1);
+}
+
+TEST(Decode, ShortProtectedFrameIsMalformedAndLeavesTheStream) {
+  LogDecoder dec;
+  Decoded d;
+  ASSERT_TRUE(dec.decode(frame(kTiltC3), d));
+  ASSERT_TRUE(dec.decode(frame("181#D204C9FD0104"), d));
+  EXPECT_EQ(d.e2e, E2e::kMalformed);
+  EXPECT_FALSE(d.valid);
+  ASSERT_TRUE(dec.decode(frame(kTiltC4), d));
+  EXPECT_EQ(d.e2e, E2e::kOk);
+}
+
+TEST(Decode, GoodCrcButRefusedValuesKeepTheE2eVerdict) {
+  LogDecoder dec;
+  Decoded d;
+  // Counter 3 with reserved byte 6 = 01 (CRC over it good): E2E ok, values refused.
+  ASSERT_TRUE(dec.decode(frame("181#D204C9FD010301A9"), d));
+  EXPECT_EQ(d.e2e, E2e::kOk);
+  EXPECT_FALSE(d.valid);
+  ASSERT_TRUE(d.error.has_value());
+  EXPECT_EQ(*d.error, inclino::protocol::Error::kMalformed);
+  // Pitch 0x8000 = -327.68 deg, beyond +-180 (CRC good): counter 3 again is a repeat.
+  ASSERT_TRUE(dec.decode(frame("181#0080C9FD0103006D"), d));
+  EXPECT_EQ(d.e2e, E2e::kRepeated);
+  EXPECT_FALSE(d.valid);
+  EXPECT_EQ(*d.error, inclino::protocol::Error::kOutOfRange);
+  EXPECT_EQ(dec.stats(FrameKind::kTilt, 1).refused, 2u);
+}
+
+TEST(Decode, AccelHasNoE2eAndTemperatureNotAvailable) {
+  LogDecoder dec;
+  Decoded d;
+  // Ax 1000 (0.1 g) E8 03, Ay 0, Az 10000 (1 g) 10 27, temperature 0x8000: not available.
+  ASSERT_TRUE(dec.decode(frame("281#E803000010270080"), d));
+  EXPECT_EQ(d.kind, FrameKind::kAccel);
+  EXPECT_EQ(d.e2e, E2e::kNone);
+  EXPECT_DOUBLE_EQ(d.accel.ax_g, 0.1);
+  EXPECT_DOUBLE_EQ(d.accel.az_g, 1.0);
+  EXPECT_FALSE(d.accel.temperature_c.has_value());
+}
+
+TEST(Decode, J1939Ssi2SsiDm1BySourceAddress) {
+  LogDecoder dec;
+  Decoded d;
+  // SSI2 from 0x80 (0x0CF02980): pitch 12.5 = (12.5 + 250) * 32768 = 0x834000 -> 00 40 83,
+  // roll -250 = raw 0; byte 7: pitch compensation 1 (on), merit 0, roll compensation 1, merit 0
+  // = 0b00010001; latency 20 = 10 ms.
+  ASSERT_TRUE(dec.decode(frame("0CF02980#0040830000001114"), d));
+  EXPECT_EQ(d.kind, FrameKind::kSsi2);
+  EXPECT_EQ(d.address, 0x80);
+  EXPECT_EQ(d.e2e, E2e::kNone);
+  EXPECT_DOUBLE_EQ(*d.ssi2.pitch_deg, 12.5);
+  EXPECT_DOUBLE_EQ(*d.ssi2.roll_deg, -250.0);
+  EXPECT_EQ(d.ssi2.pitch_compensation, inclino::protocol::j1939::Compensation::on);
+  EXPECT_EQ(d.ssi2.roll_compensation, inclino::protocol::j1939::Compensation::on);
+  EXPECT_DOUBLE_EQ(*d.ssi2.latency_ms, 10.0);
+  // SSI from 0x81 (0x0CF01381): pitch 1.0 = (1 + 64) / 0.002 = 32500 = 0x7EF4, roll n/a FFFF,
+  // pitch rate error FE00, byte 7 0xFF, latency n/a 0xFF.
+  ASSERT_TRUE(dec.decode(frame("0CF01381#F47EFFFF00FEFFFF"), d));
+  EXPECT_EQ(d.kind, FrameKind::kSsi);
+  EXPECT_EQ(d.address, 0x81);
+  EXPECT_NEAR(*d.ssi.pitch_deg, 1.0, 1e-9);
+  EXPECT_FALSE(d.ssi.roll_deg.has_value());
+  EXPECT_TRUE(d.ssi.pitch_rate_error);
+  // DM1 from 0x80 (0x18FECA80): amber lamp on (0x04), flash FF, SPN 520192 = 0x7F000 (00 F0,
+  // bits 16-18 = 7 in byte 5 bits 8-6) FMI 31 -> FF, occurrence 1, FF FF.
+  ASSERT_TRUE(dec.decode(frame("18FECA80#04FF00F0FF01FFFF"), d));
+  EXPECT_EQ(d.kind, FrameKind::kDm1);
+  EXPECT_EQ(d.dm1.lamps.amber_warning, 1);
+  ASSERT_EQ(d.dm1.dtcs.size(), 1u);
+  EXPECT_EQ(d.dm1.dtcs[0].spn, 520192u);
+  EXPECT_EQ(d.dm1.dtcs[0].fmi, 31);
+  EXPECT_EQ(d.dm1.dtcs[0].occurrence, 1);
+}
+
+TEST(Decode, OtherFramesAreNotInclinoFrames) {
+  LogDecoder dec;
+  Decoded d;
+  EXPECT_FALSE(dec.decode(frame("701#05"), d));                     // heartbeat
+  EXPECT_FALSE(dec.decode(frame("180#0000000000000000"), d));       // node 0
+  EXPECT_FALSE(dec.decode(frame("00000181#D204C9FD010300B4"), d));  // 29-bit, not a PGN of ours
+  EXPECT_FALSE(dec.decode(frame("18FEF180#FFFFFFFFFFFFFFFF"), d));  // CCVS, not ours
+}
+
+// ---- the fast candump path: what it accepts, protocol::parse_candump gives too
+
+TEST(DecodeFastParse, UsualLineGivesTimeIfaceAndFrame) {
+  LogLine l;
+  ASSERT_TRUE(
+      inclino::gateway::parse_candump_fast("(1700000000.000100) vcan0 181#D204C9FD010300B4", l));
+  EXPECT_EQ(l.stamp.time_us, 1700000000000100);
+  EXPECT_EQ(l.stamp.iface, "vcan0");
+  EXPECT_EQ(l.frame.id, 0x181u);
+  EXPECT_FALSE(l.frame.extended);
+  EXPECT_EQ(l.frame.dlc, 8);
+  EXPECT_EQ(l.frame.data[0], 0xD2);
+  EXPECT_EQ(l.frame.data[7], 0xB4);
+  ASSERT_TRUE(inclino::gateway::parse_candump_fast("(5.000001) can1 0CF02980#", l));
+  EXPECT_EQ(l.stamp.time_us, 5000001);
+  EXPECT_TRUE(l.frame.extended);
+  EXPECT_EQ(l.frame.id, 0x0CF02980u);
+  EXPECT_EQ(l.frame.dlc, 0);
+}
+
+TEST(DecodeFastParse, LeavesRemoteOddAndBadLinesToTheFullParser) {
+  LogLine l;
+  for (const char* text :
+       {"(1.000000) vcan0 123#R", "(1.000000) vcan0 123#ABC", "(1.000000) vcan0 800#00",
+        "(1.00000) vcan0 123#00", "(1.000000) vcan0 1234#00", "(1.000000) vcan0 123##100",
+        "(1.000000)  vcan0 123#00", "(1234567890123.000000) v 123#00",
+        "(1.000000) vcan0 123#0011223344556677889"}) {
+    EXPECT_FALSE(inclino::gateway::parse_candump_fast(text, l)) << text;
+  }
+}
+
+// Lines built from candump-like pieces, then mutated at random: where the fast path accepts
+// a line, protocol::parse_candump (written separately) accepts it with the same result.
+TEST(DecodeFastParse, AgreesWithParseCandumpOnMutatedLines) {
+  std::mt19937 rng(17);
+  const std::string alphabet = "0123456789ABCDEFabcdef#.() Rrxz-";
+  const std::vector<std::string> seeds = {
+      "(1700000000.000100) vcan0 181#D204C9FD010300B4", "(0.000000) can0 0CF02980#0040830000001114",
+      "(12.345678) x 7FF#", "(1.000001) vcan1 123#R", "(99.999999) vcan0 18FECA80#04FF00F0FF01"};
+  int accepted = 0;
+  for (int i = 0; i < 200000; ++i) {
+    std::string text = seeds[static_cast<std::size_t>(i) % seeds.size()];
+    const int mutations = static_cast<int>(rng() % 3);
+    for (int m = 0; m < mutations; ++m) {
+      const std::size_t at = rng() % text.size();
+      switch (rng() % 3) {
+        case 0:
+          text[at] = alphabet[rng() % alphabet.size()];
+          break;
+        case 1:
+          text.erase(at, 1);
+          break;
+        default:
+          text.insert(at, 1, alphabet[rng() % alphabet.size()]);
+      }
+    }
+    LogLine fast;
+    if (!inclino::gateway::parse_candump_fast(text, fast)) continue;
+    ++accepted;
+    const auto full = inclino::protocol::parse_candump(text);
+    ASSERT_TRUE(full.has_value()) << text;
+    EXPECT_EQ(fast.stamp.time_us, full->time_us) << text;
+    EXPECT_EQ(fast.stamp.iface, full->iface) << text;
+    EXPECT_EQ(fast.frame, full->frame) << text;
+  }
+  EXPECT_GT(accepted, 50000);  // the unmutated and harmlessly mutated lines
+}
+
+// The full parser's view form (decode's path for the odd lines): the interface is a view into
+// the line itself, and remote frames and trailing CR/spaces are read as parse_candump reads them.
+TEST(DecodeFastParse, CandumpViewPointsIntoTheLine) {
+  const std::string text = "(1.000001) can-x 123#R \r";
+  const auto v = inclino::protocol::parse_candump_view(text);
+  ASSERT_TRUE(v.has_value());
+  EXPECT_EQ(v->time_us, 1000001);
+  EXPECT_EQ(v->iface, "can-x");
+  EXPECT_EQ(v->iface.data(), text.data() + 11);
+  EXPECT_TRUE(v->frame.rtr);
+  EXPECT_EQ(v->frame.id, 0x123u);
+  EXPECT_FALSE(inclino::protocol::parse_candump_view("(1.000001) can-x 123#ABC").has_value());
+}
+
+// In a buffer: each line of the common form up to its newline; a line it leaves (a CR before the
+// newline, no newline yet, a newline inside the interface) gives nullptr.
+TEST(DecodeFastParse, LineInABufferEndsAtItsNewline) {
+  const std::string buf =
+      "(1.000001) vcan0 181#D204C9FD010300B4\n(2.000002) can1 0CF02980#0040\n(3.000003) v 123#00";
+  const char* const end = buf.data() + buf.size();
+  LogLine l;
+  const char* nl = inclino::gateway::parse_candump_fast_line(buf.data(), end, l);
+  ASSERT_EQ(nl, buf.data() + buf.find('\n'));
+  EXPECT_EQ(l.stamp.time_us, 1000001);
+  EXPECT_EQ(l.stamp.iface, "vcan0");
+  EXPECT_EQ(l.frame.dlc, 8);
+  EXPECT_EQ(l.frame.data[7], 0xB4);
+  nl = inclino::gateway::parse_candump_fast_line(nl + 1, end, l);
+  ASSERT_EQ(nl, buf.data() + buf.rfind('\n'));
+  EXPECT_EQ(l.stamp.iface, "can1");
+  EXPECT_EQ(l.frame.id, 0x0CF02980u);
+  EXPECT_EQ(l.frame.dlc, 2);
+  EXPECT_EQ(l.frame.data[1], 0x40);
+  // The last line has no newline yet (the next read may continue it).
+  EXPECT_EQ(inclino::gateway::parse_candump_fast_line(nl + 1, end, l), nullptr);
+  for (const std::string text :
+       {"(1.000000) vcan0 181#00\r\n", "(1.000000) vcan0 181#00 \n", "(1.000000) vcan0 181#0\n",
+        "(1.000000) vc\nan0 181#00\n(2.000000) x 181#00\n", "(1.000000) vcan0 181#R\n",
+        "(1.000000) vcan0 181#001122334455667788\n"}) {
+    EXPECT_EQ(inclino::gateway::parse_candump_fast_line(text.data(), text.data() + text.size(), l),
+              nullptr)
+        << text;
+  }
+}
+
+// SSI2 angles (1/32768 deg) in their shortest exact form; expected strings from Python's repr
+// (shortest round trip, David Gay's algorithm) of n / 32768, whole numbers without ".0" as
+// std::to_chars writes them. Covers the octaves 1..255, both signs, a tie-free 17-digit case, and
+// values below 1 (not on the fast path).
+TEST(DecodeJson, Ssi2AnglesInShortestForm) {
+  const std::pair<int, const char*> cases[] = {{-8191871, "-249.99606323242188"},
+                                               {-8191872, "-249.99609375"},
+                                               {32768, "1"},
+                                               {32769, "1.000030517578125"},
+                                               {-32769, "-1.000030517578125"},
+                                               {8388607, "255.99996948242188"},
+                                               {4194305, "128.00003051757812"},
+                                               {3276801, "100.00003051757812"},
+                                               {1234567, "37.675994873046875"},
+                                               {-5000001, "-152.58792114257812"},
+                                               {3, "9.1552734375e-05"},
+                                               {16384, "0.5"}};
+  Decoded d;
+  d.kind = FrameKind::kSsi2;
+  d.address = 128;
+  d.valid = true;
+  for (const auto& [n, expected] : cases) {
+    d.ssi2.pitch_deg = n / 32768.0;
+    std::string json;
+    inclino::gateway::append_json(json, {1000000, "can0"}, d);
+    EXPECT_NE(json.find(std::string(R"("pitch_deg":)") + expected + ","), std::string::npos)
+        << n << ": " << json;
+  }
+}
+
+// ---- --stats: the bus summary. Frame bits: 8-byte standard 135 worst / 111 nominal, 8-byte
+// extended 160 / 131, 1-byte standard 65 / 55 (protocol/bus_load.hpp's fields, by hand).
+
+TEST(DecodeStats, CountsBitsPerStreamAndOther) {
+  LogDecoder dec;
+  LogStats st;
+  Decoded d;
+  const std::vector<std::pair<std::int64_t, const char*>> log = {
+      {0, kTiltC3},
+      {10000, kTiltC4},
+      {20000, kTiltC7},
+      {30000, "0CF02980#0040830000001114"},
+      {50000, "701#05"}};
+  for (const auto& [t, text] : log) {
+    const auto f = frame(text);
+    st.add(f, t);
+    if (dec.decode(f, d)) st.add_stream(d.kind, d.address, f);
+  }
+  EXPECT_EQ(st.span_us(), 50000);
+  EXPECT_EQ(st.total().frames, 5u);
+  EXPECT_EQ(st.total().bits_worst, 3u * 135 + 160 + 65);
+  EXPECT_EQ(st.total().bits_nominal, 3u * 111 + 131 + 55);
+  EXPECT_EQ(st.stream(FrameKind::kTilt, 1).bits_worst, 405u);
+  EXPECT_EQ(st.stream(FrameKind::kSsi2, 0x80).bits_nominal, 131u);
+  EXPECT_EQ(st.other().frames, 1u);
+  EXPECT_EQ(st.other().bits_worst, 65u);
+  EXPECT_EQ(inclino::gateway::pgn_of(FrameKind::kSsi2), 61481u);
+  EXPECT_EQ(inclino::gateway::pgn_of(FrameKind::kDm1), 65226u);
+}
+
+TEST(DecodeStats, OneFrameHasNoSpanAndNoRates) {
+  LogDecoder dec;
+  LogStats st;
+  st.add(frame(kTiltC3), 1000);
+  EXPECT_EQ(st.span_us(), 0);
+  std::string json;
+  inclino::gateway::append_stats_json(json, st, dec);
+  EXPECT_NE(json.find(R"("span_s":0.000000,"frames":1,"frames_per_s":null,)"), std::string::npos)
+      << json;
+  EXPECT_NE(json.find(R"({"bit_rate":250000,"worst":null,"nominal":null})"), std::string::npos)
+      << json;
+}
+
+// ---- the binary on a log written here
+
+struct Run {
+  int status = -1;
+  std::string out, err;
+};
+
+std::string slurp(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::ostringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+Run run_decode(const std::string& args) {
+  char dir_template[] = "/tmp/decode_cli_XXXXXX";
+  const std::string dir = ::mkdtemp(dir_template);
+  const std::string out = dir + "/out", err = dir + "/err";
+  const std::string cmd =
+      std::string(INCLINO_GATEWAY_BIN) + " decode " + args + " >" + out + " 2>" + err;
+  Run r;
+  const int st = std::system(cmd.c_str());
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  r.out = slurp(out);
+  r.err = slurp(err);
+  std::remove(out.c_str());
+  std::remove(err.c_str());
+  ::rmdir(dir.c_str());
+  return r;
+}
+
+class DecodeCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    char tmpl[] = "/tmp/decode_log_XXXXXX";
+    const int fd = ::mkstemp(tmpl);
+    ASSERT_GE(fd, 0);
+    ::close(fd);
+    log_ = tmpl;
+    std::ofstream f(log_);
+    f << "(1700000000.000100) vcan0 181#D204C9FD010300B4\n"
+         "(1700000000.010100) vcan0 181#D204C9FD0104004D\n"
+         "this is not a candump line\n"
+         "(1700000000.020100) vcan0 181#D204C9FD0105004D\n"
+         "(1700000000.030100) vcan0 181#D204C9FD01070099\n"
+         "(1700000000.040100) vcan0 701#05\n"
+         "(1700000000.050100) can1 0CF02980#0040830000001114\n"
+         "(1700000000.060100) vcan0 281#E803000010270080\n"
+         "(1700000000.070100) vcan0 12#zz\n";
+  }
+  void TearDown() override { std::remove(log_.c_str()); }
+  std::string log_;
+};
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> v;
+  std::istringstream s(text);
+  for (std::string l; std::getline(s, l);) v.push_back(l);
+  return v;
+}
+
+TEST_F(DecodeCli, JsonLinesPerFrameAndSummaryOnStderr) {
+  const auto r = run_decode("--log " + log_);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto l = lines_of(r.out);
+  ASSERT_EQ(l.size(), 6u) << r.out;
+  EXPECT_EQ(l[0], R"({"time":1700000000.000100,"iface":"vcan0","node":1,"frame":"Tilt","e2e":"ok",)"
+                  R"("pitch_deg":12.34,"roll_deg":-5.67,"status":1,"counter":3})");
+  EXPECT_EQ(l[1], R"({"time":1700000000.010100,"iface":"vcan0","node":1,"frame":"Tilt","e2e":"ok",)"
+                  R"("pitch_deg":12.34,"roll_deg":-5.67,"status":1,"counter":4})");
+  EXPECT_EQ(l[2],
+            R"({"time":1700000000.020100,"iface":"vcan0","node":1,"frame":"Tilt","e2e":"crc"})");
+  EXPECT_EQ(l[3],
+            R"({"time":1700000000.030100,"iface":"vcan0","node":1,"frame":"Tilt","e2e":"lost",)"
+            R"("lost":2,"pitch_deg":12.34,"roll_deg":-5.67,"status":1,"counter":7})");
+  EXPECT_EQ(l[4], R"({"time":1700000000.050100,"iface":"can1","sa":128,"frame":"SSI2",)"
+                  R"("pitch_deg":12.5,"roll_deg":-250,"pitch_compensation":1,"pitch_merit":0,)"
+                  R"("roll_compensation":1,"roll_merit":0,"latency_ms":10.0})");
+  EXPECT_EQ(l[5], R"({"time":1700000000.060100,"iface":"vcan0","node":1,"frame":"Accel",)"
+                  R"("ax_g":0.1000,"ay_g":0.0000,"az_g":1.0000,"temperature_c":null})");
+  // 9 lines: 6 decoded, 1 heartbeat skipped, 2 malformed (lines 3 and 9).
+  EXPECT_NE(r.err.find("6 inclino frames, 1 other frames skipped, 2 malformed lines skipped "
+                       "(first: line 3)"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("lost 2 in 1 gaps"), std::string::npos) << r.err;
+}
+
+TEST_F(DecodeCli, CsvHasTheHeaderAndOneLinePerFrame) {
+  const auto r = run_decode("--log " + log_ + " --csv");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto l = lines_of(r.out);
+  ASSERT_EQ(l.size(), 7u) << r.out;
+  EXPECT_EQ(l[0], "time,iface,node,sa,frame,e2e,lost,error,signals");
+  EXPECT_EQ(l[1],
+            "1700000000.000100,vcan0,1,,Tilt,ok,,,pitch_deg=12.34;roll_deg=-5.67;status=1;"
+            "counter=3");
+  EXPECT_EQ(l[3], "1700000000.020100,vcan0,1,,Tilt,crc,,,");
+  EXPECT_EQ(l[4],
+            "1700000000.030100,vcan0,1,,Tilt,lost,2,,pitch_deg=12.34;roll_deg=-5.67;status=1;"
+            "counter=7");
+  EXPECT_EQ(l[5],
+            "1700000000.050100,can1,,128,SSI2,,,,pitch_deg=12.5;roll_deg=-250;"
+            "pitch_compensation=1;pitch_merit=0;roll_compensation=1;roll_merit=0;latency_ms=10.0");
+  EXPECT_EQ(l[6],
+            "1700000000.060100,vcan0,1,,Accel,,,,ax_g=0.1000;ay_g=0.0000;az_g=1.0000;"
+            "temperature_c=");
+}
+
+TEST_F(DecodeCli, MissingLogIsExit3AndForeignDbcIsRefused) {
+  EXPECT_EQ(run_decode("--log /nonexistent/x.log").status, inclino::kExitInput);
+  EXPECT_EQ(run_decode("--log " + log_ + " --dbc " + log_).status, inclino::kExitInput);
+  EXPECT_EQ(run_decode("--log " + log_ + " --json --csv").status, inclino::kExitUsage);
+}
+
+TEST_F(DecodeCli, OwnDbcOfAnyNodeIsAccepted) {
+  const std::string dbc = log_ + ".dbc";
+  ASSERT_EQ(std::system((std::string(INCLINO_GATEWAY_BIN) + " dbc --node 3 --out " + dbc).c_str()),
+            0);
+  EXPECT_EQ(run_decode("--log " + log_ + " --dbc " + dbc).status, inclino::kExitOk);
+  {
+    std::ofstream f(dbc, std::ios::app);
+    f << "BO_ 999 Extra: 8 Inclino\n";
+  }
+  EXPECT_EQ(run_decode("--log " + log_ + " --dbc " + dbc).status, inclino::kExitInput);
+  std::remove(dbc.c_str());
+}
+
+// 50 ms of log: Tilt node 1 at 0, 10, 20 ms (counters 3, 4, 7: 2 lost in 1 gap), SSI2 of 0x80
+// at 30 ms, a heartbeat at 50 ms. Worst 3*135 + 160 + 65 = 630 bits, nominal 333 + 131 + 55 =
+// 519 bits over 0.05 s: 12600.0 and 10380.0 bit/s, 10.080 % and 8.304 % of 125 kbit/s.
+class DecodeStatsCli : public DecodeCli {
+ protected:
+  void SetUp() override {
+    DecodeCli::SetUp();
+    std::ofstream f(log_);
+    f << "(1700000000.000000) vcan0 181#D204C9FD010300B4\n"
+         "(1700000000.010000) vcan0 181#D204C9FD0104004D\n"
+         "(1700000000.020000) vcan0 181#D204C9FD01070099\n"
+         "(1700000000.030000) vcan0 0CF02980#0040830000001114\n"
+         "not a line\n"
+         "(1700000000.050000) vcan0 701#05\n";
+  }
+};
+
+TEST_F(DecodeStatsCli, JsonIsOneObjectWithHandComputedRates) {
+  const auto r = run_decode("--log " + log_ + " --stats --json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(
+      r.out,
+      R"({"type":"stats","span_s":0.050000,"frames":5,"frames_per_s":100.000,)"
+      R"("bits_per_s_worst":12600.0,"bits_per_s_nominal":10380.0,"bus_load_percent":[)"
+      R"({"bit_rate":125000,"worst":10.080,"nominal":8.304},)"
+      R"({"bit_rate":250000,"worst":5.040,"nominal":4.152},)"
+      R"({"bit_rate":500000,"worst":2.520,"nominal":2.076},)"
+      R"({"bit_rate":1000000,"worst":1.260,"nominal":1.038}],"streams":[)"
+      R"({"node":1,"frame":"Tilt","frames":3,"frames_per_s":60.000,"bits_per_s_worst":8100.0,)"
+      R"("bits_per_s_nominal":6660.0,"ok":2,"lost":2,"gaps":1,"repeated":0,"crc":0,)"
+      R"("malformed":0,"refused":0},)"
+      R"({"sa":128,"pgn":61481,"frame":"SSI2","frames":1,"frames_per_s":20.000,)"
+      R"("bits_per_s_worst":3200.0,"bits_per_s_nominal":2620.0,"malformed":0,"refused":0}],)"
+      R"("other":{"frames":1,"frames_per_s":20.000,"bits_per_s_worst":1300.0,)"
+      R"("bits_per_s_nominal":1100.0}})"
+      "\n");
+}
+
+TEST_F(DecodeStatsCli, TextHasTheLoadPerBitRateAndTheStreams) {
+  const auto r = run_decode("--log " + log_ + " --stats");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("log: 5 frames over 0.050000 s"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(" 250 kbit/s    5.040 % /    4.152 %"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("node   1 Tilt"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("60.000       8100.0        6660.0  ok 2, lost 2 in 1 gaps"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("sa 128 SSI2 (PGN 61481)"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("{"), std::string::npos) << r.out;  // no frame lines
+}
+
+TEST_F(DecodeStatsCli, StatsAndCsvAreExclusive) {
+  EXPECT_EQ(run_decode("--log " + log_ + " --stats --csv").status, inclino::kExitUsage);
+}
+
+// An interface too long for the plain path is escaped as JSON wants (at line_bytes_max's bound),
+// a CRLF line goes through the full parser, and a line of 1 MiB is counted as malformed.
+TEST_F(DecodeCli, LongInterfaceCrlfAndOverlongLine) {
+  {
+    std::ofstream f(log_, std::ios::binary);
+    f << "(1700000000.000100) " << std::string(100, 'q') << "\"x 181#D204C9FD010300B4\n"
+      << "(1700000000.010100) vcan0 181#D204C9FD0104004D\r\n"
+      << std::string(1 << 20, 'z') << "\n"
+      << "(1700000000.030100) vcan0 181#D204C9FD01070099";  // no newline at the end
+  }
+  const auto r = run_decode("--log " + log_);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto l = lines_of(r.out);
+  ASSERT_EQ(l.size(), 3u) << r.out;
+  EXPECT_EQ(l[0], R"({"time":1700000000.000100,"iface":")" + std::string(100, 'q') +
+                      R"(\"x","node":1,"frame":"Tilt","e2e":"ok","pitch_deg":12.34,)"
+                      R"("roll_deg":-5.67,"status":1,"counter":3})");
+  EXPECT_EQ(l[1], R"({"time":1700000000.010100,"iface":"vcan0","node":1,"frame":"Tilt","e2e":"ok",)"
+                  R"("pitch_deg":12.34,"roll_deg":-5.67,"status":1,"counter":4})");
+  EXPECT_EQ(l[2],
+            R"({"time":1700000000.030100,"iface":"vcan0","node":1,"frame":"Tilt","e2e":"lost",)"
+            R"("lost":2,"pitch_deg":12.34,"roll_deg":-5.67,"status":1,"counter":7})");
+  EXPECT_NE(r.err.find("4 lines, 3 inclino frames, 0 other frames skipped, 1 malformed lines "
+                       "skipped (first: line 3)"),
+            std::string::npos)
+      << r.err;
+}
+
+TEST(DecodeCliHelp, HelpHasExamples) {
+  const auto r = run_decode("--help");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_NE(r.out.find("Examples"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("--dbc"), std::string::npos) << r.out;
+}
+
+}  // namespace

@@ -1,24 +1,30 @@
 // `calibrate`: the remote six-position calibration of one device over CAN, as one object whose
-// steps run() takes in order (gateway/cli/cmd_calibrate.cpp):
-//   1 find the node (heartbeat, 0x1000), read identity and mounting (0x2103); the current
+// steps run() takes in order, each a member function (calibration_run.cpp):
+//   0 prepare(): the --out folder and its logs, the secret
+//   1 find_node(): the heartbeat, identity (0x1000, 0x1018) and mounting (0x2103); the current
 //     parameters, temperature compensation (0x2102) and filter (0x2002) are read while the faces
 //     settle and capture (calibration_current.cpp)
-//   2 unlock (0x2300), start the session (0x2200:1 = 1, needs the unlock; a failed start relocks),
-//     read its token (0x2200:2), receive Raw; the keep-alive writes the token to 0x2200:2 every
-//     second (only the owner's keep-alives feed the device's 5 s session watchdog)
-//   3 capture the six faces (rig or operator; named in housing axes, solved in sensor axes
-//     through the mounting), progress shown, motion restarts a capture; at the end of each face
-//     the Raw window is closed (0x2200:3 = token) and its report read (0x2200:4) and checked
-//     (gateway/calibrate/raw_stream.hpp); a face with a lost, corrupt or forged frame is captured again
-//     (3 refusals of one face: failure). With --second-temperature, the six faces again there.
-//   4 solve and run the fitness verdict (each temperature), fit the temperature slopes: refused
-//     with every reason, nothing written
-//   5 write 0x2100:1..12, commit with the CRC-32, read back 0x2100:13; write the temperature
-//     compensation 0x2102; check the verification positions (gateway/calibrate/verify_positions.hpp); write
-//     the certificate 0x2101:1..8 (with the time) and the record 0x2101:9..15
-//     (gateway/calibrate/calibration_record.hpp); store (which ends the session)
-//   6 report before/after; --out DIR keeps capture.log, result.json, report.html, report.svg;
+//   2 start_session(): unlock (0x2300), start the session (0x2200:1 = 1, needs the unlock; a
+//     failed start relocks), read its token (0x2200:2), receive Raw; the keep-alive writes the
+//     token to 0x2200:2 every second (only the owner's keep-alives feed the device's 5 s session
+//     watchdog)
+//   3 capture_faces(): the six faces (rig or operator; named in housing axes, solved in sensor
+//     axes through the mounting), progress shown, motion restarts a capture; at the end of each
+//     face the Raw window is closed (0x2200:3 = token) and its report read (0x2200:4) and checked
+//     (gateway/calibrate/raw_stream.hpp); a face with a lost, corrupt or forged frame is captured
+//     again (3 refusals of one face: failure)
+//   4 judge(): solve and run the fitness verdict: refused with every reason, nothing written;
+//     second_temperature(): with --second-temperature, the six faces again there, their
+//     verdict and the temperature slopes
+//   5 commit(): write 0x2100:1..12, commit with the CRC-32, read back 0x2100:13;
+//     write_compensation(): 0x2102; verify(): the verification positions
+//     (gateway/calibrate/verify_positions.hpp); write_certificate(): 0x2101:1..8 (with the
+//     time); write_record(): 0x2101:9..15 (gateway/calibrate/calibration_record.hpp); store()
+//     (which ends the session)
+//   6 report(): before/after; --out DIR keeps capture.log, result.json, report.html, report.svg;
 //     result.json's "timings" holds each step's wall time and, per face, settling and capture
+// The buses are the caller's (bus::CanIface: SocketCAN for the command line and a batch,
+// run_on_socketcan(); an in-memory bus in a test), as are the clock and the cancellation.
 // Any failing step ends the session, so the device keeps its old parameters (the session puts
 // back calibration, certificate and compensation), and names the step.
 #pragma once
@@ -29,6 +35,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <future>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -38,9 +45,11 @@
 #include <utility>
 #include <vector>
 
-#include "bus/socketcan.hpp"
+#include "bus/can_iface.hpp"
 #include "calib/certificate.hpp"
 #include "calib/positions.hpp"
+#include "calib/solve.hpp"
+#include "calib/thermal.hpp"
 #include "calib/validate.hpp"
 #include "crypto/secret.hpp"
 #include "gateway/calibrate/capture_controller.hpp"
@@ -50,9 +59,6 @@
 #include "gateway/calibrate/verify_positions.hpp"
 
 namespace inclino::gateway {
-
-// Set by SIGINT/SIGTERM: the running step fails, nothing is written after it.
-extern std::atomic<bool> g_calibrate_abort;
 
 class BatchLink;  // gateway/calibrate/calibration_batch.hpp: the table and the board shared by a batch
 
@@ -98,16 +104,33 @@ inline std::uint64_t min_frames_per_face(std::uint64_t min_samples, int raw_divi
   return (min_samples + n - 1) / n;
 }
 
+// The steady clock in milliseconds: a calibration's clock on a real bus.
+std::int64_t calibrate_mono_ms();
+
 class Calibration {
  public:
-  // `batch`: one unit of a batch (its messages go to its own log, its state to the board, and
-  // the sim rig turns with the others'); nullptr: the one device of a plain run.
-  explicit Calibration(const CalibrateOptions& o, BatchLink* batch = nullptr);
+  // `now_ms`: the monotonic clock every wait, keep-alive and timing reads (calibrate_mono_ms on
+  // a real bus). `cancel`: when it turns true (Ctrl-C) the running step fails and nothing is
+  // written after it; it must outlive the calibration. `batch`: one unit of a batch (its
+  // messages go to its own log, its state to the board, and the sim rig turns with the
+  // others'); nullptr: the one device of a plain run.
+  Calibration(const CalibrateOptions& o, std::function<std::int64_t()> now_ms,
+              const std::atomic<bool>& cancel, BatchLink* batch = nullptr);
   ~Calibration();
+  Calibration(const Calibration&) = delete;
+  Calibration& operator=(const Calibration&) = delete;
 
-  // Runs every step; the exit status of the calibrate command.
-  int run();
-  // result.json's content (complete once run() returned).
+  // Step 0: the --out folder and its logs, the secret. 0, or the exit status of the failure
+  // (result.json written).
+  int prepare();
+  // Steps 1 to 6 after prepare() on the unit's buses (both must outlive the call): `sdo_bus`
+  // carries its SDO requests and answers, `raw_bus` its heartbeat, Tilt, Raw, Accel and EMCY
+  // frames. The exit status of the calibrate command.
+  int run(bus::CanIface& sdo_bus, bus::CanIface& raw_bus);
+  // Ends the calibration at `step` because of `why` (nothing written, the session ended,
+  // result.json says so); returns `code` (kExitInterrupted once cancelled).
+  int fail(const std::string& step, const std::string& why, int code);
+  // result.json's content (complete once run() or fail() returned).
   const nlohmann::json& result() const { return result_; }
 
  private:
@@ -121,14 +144,54 @@ class Calibration {
   // In a batch: tells the SDO budget this unit's streams now (raw_divider_now_, tilt_on_,
   // accel_on_), or none once its session is over.
   void report_streams(bool in_session);
-  int fail(const std::string& step, const std::string& why, int code);
+  // What the solve hands to the steps after it.
+  struct Solved {
+    calib::Solution sol;
+    calib::Verdict verdict;
+    calib::FitnessLimits limits;
+    std::vector<PositionResidual> rows;        // each face's residuals before and after
+    std::optional<double> temperature_c;       // the first faces' mean device temperature
+    std::optional<calib::ThermalFit> thermal;  // with --second-temperature
+    std::array<float, 12> staged{};            // the parameters written (0x2100:1..12)
+    std::uint32_t crc = 0;                     // their CRC-32 (0x2100:14)
+  };
+  // --- the steps of run(), in order (calibration_run.cpp); each 0 or the exit status ---
+  // Step 1: the node found (started when pre-operational), its identity and mounting read.
+  int find_node();
+  // Step 2: unlocked, the session started, its token read, the batch's bus plan set.
+  int start_session();
+  // Step 3: the six faces captured at the first temperature, every current setting read;
+  // `temperature_c` their mean temperature.
+  int capture_faces(std::optional<double>& temperature_c);
+  // Step 4: solved and judged (the certificate started beside); a refused verdict fails.
+  int judge(Solved& s);
+  // Step 4b: with --second-temperature, the six faces again, their verdict, the slopes.
+  int second_temperature(Solved& s);
+  // The capture log sealed, the parameters to write staged (s.staged) in result.json.
+  void stage(Solved& s);
+  // Step 5: the staged parameters written and committed, the CRC-32 read back (s.crc).
+  int commit(Solved& s);
+  // Step 5b: the temperature compensation (0x2102) referred to the first faces' temperature.
+  int write_compensation(const Solved& s);
+  // Step 5c: the verification positions on the committed calibration; `checks` their results.
+  int verify(const calib::Certificate& cert, const Solved& s, std::vector<VerifyResult>& checks);
+  // Step 5d: the certificate 0x2101:1..8 describing the committed CRC.
+  int write_certificate(const calib::Certificate& cert, const Solved& s,
+                        const std::vector<VerifyResult>& checks);
+  // Step 5f: the store (0x1010), which ends the session.
+  int store(const Solved& s);
+  // Step 6: the summary, result.json and the report; `t0_ms` when run() started.
+  void report(const calib::Certificate& cert, const Solved& s, std::int64_t t0_ms);
+
   // The certificate being computed beside the write and commit (cmd_calibrate.cpp): waits for
   // it the first time, puts it into result.json and the log, and returns it.
   const calib::Certificate& certificate();
   // In a batch (o_.quiet): Raw down to 1 Hz once the last face is captured; 0 or the exit status.
   int slow_raw_after_capture();
-  // True when Ctrl-C was pressed: the caller fails the step (nothing is written after it).
-  bool interrupted() const { return g_calibrate_abort; }
+  // True once cancelled (Ctrl-C): the caller fails the step (nothing is written after it).
+  bool interrupted() const { return cancel_; }
+  // The calibration's clock, ms.
+  std::int64_t now_ms() const { return now_ms_(); }
   bool sdo_ok(bool ok, const std::string& step) {
     if (!ok) failure_ = {step, sdo_->failure().text};
     return ok;
@@ -159,7 +222,7 @@ class Calibration {
   void lap(const char* key);
   // --- verification (calibration_verify.cpp) ---
   enum class FrameWait { kFrame, kTimeout, kFailed };
-  // The next frame with CAN-ID `id` on the Raw socket before deadline_ms (calibrate_mono_ms),
+  // The next frame with CAN-ID `id` on the Raw bus before deadline_ms (now_ms()),
   // keeping the session alive: kFrame (in `rx`), kTimeout, or kFailed (keep-alive, failure_ set).
   FrameWait next_frame(std::uint32_t id, std::int64_t deadline_ms, bus::RxFrame& rx);
   // Waits until the device has taken `samples` more samples, counted by the session's Raw
@@ -189,10 +252,12 @@ class Calibration {
                    const std::vector<PositionResidual>& rows);
 
   CalibrateOptions o_;
+  std::function<std::int64_t()> now_ms_;
+  const std::atomic<bool>& cancel_;
   BatchLink* batch_ = nullptr;
   std::FILE* say_ = stderr;  // where say() writes
   std::mt19937 rng_;
-  std::unique_ptr<bus::SocketCan> sdo_bus_, raw_bus_;
+  bus::CanIface* raw_bus_ = nullptr;  // run()'s
   std::unique_ptr<SdoClient> sdo_;
   std::unique_ptr<CaptureController> ctl_;
   // capture.log (--out) and the CRC-32 of its bytes, which the record keeps (0x2101:12): every
@@ -249,8 +314,9 @@ class Calibration {
   nlohmann::json placements_ = nlohmann::json::array();
 };
 
-// The steady clock in milliseconds.
-std::int64_t calibrate_mono_ms();
+// Opens the unit's two SocketCAN endpoints on `iface` and runs `c` (prepare(), then run());
+// "open bus" fails when either cannot be opened. The command line's and a batch unit's way.
+int run_on_socketcan(Calibration& c, const std::string& iface);
 // Rig angles of the gravity direction g0 tilted by `error_deg` about a random horizontal axis
 // (the sim rig's placement error); exactly g0's angles when error_deg is 0.
 calib::RigAngles tilted_rig_angles(const Eigen::Vector3d& g0, double error_deg, std::mt19937& rng);

@@ -183,7 +183,7 @@ std::optional<std::vector<int>> number_units(const std::string& iface, int first
   return nodes;
 }
 
-int run_batch(const CalibrateOptions& o) {
+int run_batch(const CalibrateOptions& o, const std::atomic<bool>& cancel) {
   const auto& nodes = o.nodes;
   const bool tty = ::isatty(2) != 0;
   BatchLink link(nodes, tty, o.bit_rate_bps * o.max_load_percent / 100.0);
@@ -226,8 +226,8 @@ int run_batch(const CalibrateOptions& o) {
       u.rig_seed = o.rig_seed + static_cast<unsigned>(nodes[i]);  // each its own placements
       u.raw_divider = plan.raw_divider;
       u.quiet = plan.quiet;
-      Calibration c(u, &link);
-      codes[i] = c.run();
+      Calibration c(u, calibrate_mono_ms, cancel, &link);
+      codes[i] = run_on_socketcan(c, u.iface);
       results[i] = c.result();
       link.leave();
     });

@@ -12,6 +12,7 @@
 // batch writes DIR/batch.json.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <map>
@@ -78,8 +79,9 @@ std::optional<std::vector<int>> parse_node_list(const std::string& text, std::st
 std::optional<std::vector<int>> number_units(const std::string& iface, int first_node,
                                              std::string& why);
 
-// Calibrates o.nodes together (o.out_dir required); the exit status: 0 every unit stored, 130
-// interrupted, else 1 when any unit failed (each unit's result.json and batch.json say why).
-int run_batch(const CalibrateOptions& o);
+// Calibrates o.nodes together (o.out_dir required), each unit on its own SocketCAN endpoints;
+// `cancel` (Ctrl-C) stops every unit. The exit status: 0 every unit stored, 130 interrupted,
+// else 1 when any unit failed (each unit's result.json and batch.json say why).
+int run_batch(const CalibrateOptions& o, const std::atomic<bool>& cancel);
 
 }  // namespace inclino::gateway

@@ -51,8 +51,8 @@ void Calibration::seal_capture_log() {
 }
 
 bool Calibration::keep_alive() {
-  if (calibrate_mono_ms() - last_keepalive_ms_ < 1000) return true;
-  last_keepalive_ms_ = calibrate_mono_ms();
+  if (now_ms() - last_keepalive_ms_ < 1000) return true;
+  last_keepalive_ms_ = now_ms();
   if (sdo_->write(0x2200, 2, token_, 4)) return true;
   failure_ = {"capture (keep-alive)",
               "the device ended the calibration session: " + sdo_->failure().text};
@@ -93,8 +93,8 @@ int Calibration::check_face(calib::Position face) {
     }
     if (stream_.anchor(end))
       say("\ncalibrate: 256 or more Raw frames in a row were lost; renumbered\n");
-    const auto deadline = calibrate_mono_ms() + 1000;
-    while (!stream_.received_through(end) && calibrate_mono_ms() < deadline) {
+    const auto deadline = now_ms() + 1000;
+    while (!stream_.received_through(end) && now_ms() < deadline) {
       if (!keep_alive()) return -1;
       (void)pump(50);
     }
@@ -113,7 +113,7 @@ int Calibration::check_face(calib::Position face) {
 }
 
 void Calibration::progress(const CaptureStatus& s, const std::string& target) {
-  const auto now = calibrate_mono_ms();
+  const auto now = now_ms();
   if (batch_ != nullptr) {  // the board redraws at its own rate; plain lines on state changes
     // A state change at once, the percentage at most every 100 ms (sixteen units' Raw frames
     // would otherwise format 800 lines a second for a board drawn 4 times a second).
@@ -146,7 +146,7 @@ void Calibration::progress(const CaptureStatus& s, const std::string& target) {
 
 // Feeds Raw frames to the controller until `face` (or, with nullopt, any face) is finished.
 bool Calibration::capture_until(std::optional<calib::Position> face, int timeout_ms) {
-  const auto entered_ms = calibrate_mono_ms();
+  const auto entered_ms = now_ms();
   const auto entered_samples = ctl_->samples();
   const auto deadline = entered_ms + timeout_ms;
   const std::string target = face ? housing_name(*face) : "next";
@@ -155,7 +155,7 @@ bool Calibration::capture_until(std::optional<calib::Position> face, int timeout
   // capture, not after its end, where a batch's table waits (again when a capture restarts).
   std::optional<double> capture_temperature_c;
   bool temperature_read = false;
-  while (calibrate_mono_ms() < deadline) {
+  while (now_ms() < deadline) {
     if (interrupted()) return false;
     // Keeps the session and the unlock alive, and checks the device is still in session.
     if (!keep_alive()) return false;
@@ -174,7 +174,7 @@ bool Calibration::capture_until(std::optional<calib::Position> face, int timeout
     const auto s = pump(100);
     if (!s) continue;
     if (s->state == CaptureState::kCapturing && previous != CaptureState::kCapturing) {
-      capture_start_ms_ = calibrate_mono_ms();
+      capture_start_ms_ = now_ms();
       capture_start_samples_ = ctl_->samples();
       temperature_read = false;
     }
@@ -187,7 +187,7 @@ bool Calibration::capture_until(std::optional<calib::Position> face, int timeout
       }
       continue;
     }
-    const auto finished_ms = calibrate_mono_ms();
+    const auto finished_ms = now_ms();
     // The face just finished: the one captured last (the controller says which is done now).
     std::optional<calib::Position> finished;
     for (const auto p : calib::kAllPositions)
@@ -207,7 +207,7 @@ bool Calibration::capture_until(std::optional<calib::Position> face, int timeout
                                  // in the device's time: samples until the first captured one
                                  {"settle_samples", capture_start_samples_ - entered_samples},
                                  {"capture_ms", finished_ms - capture_start_ms_},
-                                 {"check_ms", calibrate_mono_ms() - finished_ms}});
+                                 {"check_ms", now_ms() - finished_ms}});
     if (!face || *finished == *face) return true;
   }
   failure_ = {"capture " + target, "no still capture within " + std::to_string(timeout_ms / 1000) +
@@ -244,11 +244,11 @@ int Calibration::capture_round(int round, std::optional<double> rig_temperature_
                              {"pitch_deg", angles.pitch_deg},
                              {"roll_deg", angles.roll_deg}});
       table_turn("capture_ms");  // a batch's units turn together
-      const auto move_ms = calibrate_mono_ms();
+      const auto move_ms = now_ms();
       if (!sdo_ok(move_rig(*sdo_, angles.pitch_deg, angles.roll_deg),
                   "rig " + std::string(calib::position_name(p))))
         return fail(failure_.first, failure_.second, kExitBus);
-      rig_ms_ = calibrate_mono_ms() - move_ms;
+      rig_ms_ = now_ms() - move_ms;
       last_progress_step_ = -1;
       if (!capture_until(calib::sensor_face(mapping_, p), 30000)) {
         // Still on another face than the rig's: the mounting is not what the device is told.

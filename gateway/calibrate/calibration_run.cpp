@@ -1,5 +1,5 @@
 // The calibration's steps in order (gateway/calibrate/calibration.hpp) and its failure path. The
-// capture is in calibration_capture.cpp, the verification in calibration_verify.cpp.
+// capture is in calibration_capture.cpp, the verification positions in calibration_verify.cpp.
 #include <fmt/format.h>
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -36,8 +36,6 @@ namespace inclino::gateway {
 
 namespace P = protocol;
 
-std::atomic<bool> g_calibrate_abort{false};
-
 std::int64_t calibrate_mono_ms() {
   return steady_us() / 1000;
 }
@@ -58,8 +56,9 @@ calib::RigAngles tilted_rig_angles(const Eigen::Vector3d& g0, double error_deg, 
   return {t.pitch_deg, t.roll_deg};
 }
 
-Calibration::Calibration(const CalibrateOptions& o, BatchLink* batch)
-    : o_(o), batch_(batch), rng_(o.rig_seed) {}
+Calibration::Calibration(const CalibrateOptions& o, std::function<std::int64_t()> now_ms,
+                         const std::atomic<bool>& cancel, BatchLink* batch)
+    : o_(o), now_ms_(std::move(now_ms)), cancel_(cancel), batch_(batch), rng_(o.rig_seed) {}
 
 Calibration::~Calibration() {
   if (say_ != stderr) std::fclose(say_);
@@ -143,9 +142,9 @@ int Calibration::fail(const std::string& step, const std::string& why, int code)
   result_["ok"] = false;
   result_["failed_step"] = step;
   result_["error"] = why;
-  timings_["total_ms"] = calibrate_mono_ms() - start_ms_;
+  timings_["total_ms"] = now_ms() - start_ms_;
   result_["timings"] = timings_;
-  result_["duration_s"] = (calibrate_mono_ms() - start_ms_) / 1000.0;
+  result_["duration_s"] = (now_ms() - start_ms_) / 1000.0;
   show_state("FAILED at " + step + ": " + why + " (previous parameters kept)");
   if (o_.json) std::cout << result_.dump(2) << std::endl;
   if (!o_.out_dir.empty()) std::ofstream(o_.out_dir + "/result.json") << result_.dump(2) << "\n";
@@ -153,7 +152,7 @@ int Calibration::fail(const std::string& step, const std::string& why, int code)
 }
 
 void Calibration::lap(const char* key) {
-  const auto now = calibrate_mono_ms();
+  const auto now = now_ms();
   timings_[key] = timings_.value(key, std::int64_t{0}) + (now - lap_ms_);
   lap_ms_ = now;
 }
@@ -165,10 +164,9 @@ void Calibration::end_session() {
   sdo_->write(0x2300, 3, 0, 1);  // relock
 }
 
-int Calibration::run() {
-  const auto t0 = calibrate_mono_ms();
-  start_ms_ = t0;
-  lap_ms_ = t0;
+int Calibration::prepare() {
+  start_ms_ = now_ms();
+  lap_ms_ = start_ms_;
   result_ = {{"node", o_.node}, {"ok", false}};
   if (!o_.out_dir.empty()) {
     std::error_code ec;
@@ -190,17 +188,50 @@ int Calibration::run() {
   show_state("looking for node " + std::to_string(o_.node));
   secret_ = read_secret(o_.secret_file);
   if (!secret_) return fail("read secret", o_.secret_file, kExitInput);
-  sdo_bus_ = open_bus(o_.iface);
-  raw_bus_ = open_bus(o_.iface);
-  if (!sdo_bus_ || !raw_bus_) return fail("open bus", o_.iface, kExitBus);
+  return 0;
+}
+
+int run_on_socketcan(Calibration& c, const std::string& iface) {
+  if (const int rc = c.prepare(); rc != 0) return rc;
+  const auto sdo_bus = open_bus(iface);
+  const auto raw_bus = open_bus(iface);
+  if (!sdo_bus || !raw_bus) return c.fail("open bus", iface, kExitBus);
+  return c.run(*sdo_bus, *raw_bus);
+}
+
+int Calibration::run(bus::CanIface& sdo_bus, bus::CanIface& raw_bus) {
+  const auto t0 = start_ms_;
+  raw_bus_ = &raw_bus;
   const auto n = static_cast<std::uint32_t>(o_.node);
   // The heartbeat, and the Tilt PDO that tells an operational node at once (nmt_master.hpp).
   raw_bus_->set_filters({{P::kHeartbeatBase + n, 0x7FF}, {P::kTiltBase + n, 0x7FF}});
-  sdo_bus_->set_filters({{P::kSdoTxBase + n, 0x7FF}});
-  sdo_ = std::make_unique<SdoClient>(*sdo_bus_, o_.node, o_.sdo_timeout_ms);
+  sdo_bus.set_filters({{P::kSdoTxBase + n, 0x7FF}});
+  sdo_ = std::make_unique<SdoClient>(sdo_bus, o_.node, o_.sdo_timeout_ms);
   if (batch_ != nullptr) sdo_->set_pacer([this] { budget_wait_ms_ += batch_->pace(); });
 
-  // 1. Find the node, read identity and the current parameters.
+  if (const int rc = find_node(); rc != 0) return rc;
+  if (const int rc = start_session(); rc != 0) return rc;
+  Solved s;
+  if (const int rc = capture_faces(s.temperature_c); rc != 0) return rc;
+  if (const int rc = judge(s); rc != 0) return rc;
+  if (const int rc = second_temperature(s); rc != 0) return rc;
+  stage(s);
+  if (const int rc = commit(s); rc != 0) return rc;
+  if (const int rc = write_compensation(s); rc != 0) return rc;
+  const calib::Certificate& cert = certificate();
+  lap("solve_ms");  // the certificate's wait, if it was not done yet
+  std::vector<VerifyResult> checks;
+  if (const int rc = verify(cert, s, checks); rc != 0) return rc;
+  if (const int rc = write_certificate(cert, s, checks); rc != 0) return rc;
+  if (const int rc = write_record(s.temperature_c, s.sol.rms_residual_mg, s.rows); rc != 0)
+    return rc;
+  lap("certificate_ms");
+  if (const int rc = store(s); rc != 0) return rc;
+  report(cert, s, t0);
+  return kExitOk;
+}
+
+int Calibration::find_node() {
   say("calibrate: looking for node %d on %s\n", o_.node, o_.iface.c_str());
   // Raw frames are PDOs: the node must be operational. One in pre-operational (0x1F80 bit 2
   // set) is started; a stopped one was stopped on purpose by a master, so it is left alone.
@@ -236,6 +267,7 @@ int Calibration::run() {
                 kExitBus);
   result_["identity"] = {{"device_type", device_type}, {"serial", serial}, {"revision", revision}};
   say("calibrate: node %d, serial %u\n", o_.node, serial);
+  serial_ = serial;
   // How the device turns raw samples into its reading: mounting (the rest while capturing).
   std::uint32_t v = 0;
   if (!sdo_ok(sdo_->read(0x2103, 6, v), "read mounting"))
@@ -253,14 +285,16 @@ int Calibration::run() {
     say("calibrate: the sensor is mounted %s (0x2103:6): faces are named in housing "
         "axes, solved in sensor axes\n",
         calib::mapping_name(mapping_).c_str());
-
   lap("find_ms");
-  // 2. Unlock, start the session, receive Raw.
+  return 0;
+}
+
+int Calibration::start_session() {
   show_state("unlock, start the session");
   if (interrupted()) return fail("unlock", "interrupted (Ctrl-C)", kExitInterrupted);
-  serial_ = serial;
   if (!sdo_->unlock(secret_->bytes()))
     return fail("unlock", sdo_->failure().text + " (wrong secret?)", kExitFailed);
+  const auto n = static_cast<std::uint32_t>(o_.node);
   // Raw frames from the session's first (seq 0) on: the filter is set before the start.
   raw_bus_->set_filters(
       {{P::kRawBase + n, 0x7FF}, {P::kHeartbeatBase + n, 0x7FF}, {P::kEmcyBase + n, 0x7FF}});
@@ -290,12 +324,13 @@ int Calibration::run() {
   result_["bus"] = {{"raw_divider", o_.raw_divider},
                     {"raw_hz", kDeviceOdrHz / o_.raw_divider},
                     {"tilt_accel_paused", o_.quiet}};
-  last_keepalive_ms_ = calibrate_mono_ms();
+  last_keepalive_ms_ = now_ms();
   lap("unlock_ms");
+  return 0;
+}
 
-  // 3. The six faces (and with --second-temperature, again there).
-  std::optional<double> t1, t2;
-  if (const int rc = capture_round(1, o_.temperature_c, t1); rc != 0) return rc;
+int Calibration::capture_faces(std::optional<double>& temperature_c) {
+  if (const int rc = capture_round(1, o_.temperature_c, temperature_c); rc != 0) return rc;
   if (!o_.second_temperature_c)
     if (const int rc = slow_raw_after_capture(); rc != 0) return rc;
   if (!read_current(true)) return fail(failure_.first, failure_.second, kExitBus);  // any left
@@ -305,133 +340,145 @@ int Calibration::run() {
       {"raw_lost", stream_.lost()},          {"raw_corrupt", stream_.corrupt()},
       {"raw_repeated", stream_.repeated()},  {"faces_refused", faces_refused_},
       {"restarts", ctl_->status().restarts}, {"seconds", o_.seconds}};
-  if (t1) result_["capture"]["temperature_c"] = *t1;
+  if (temperature_c) result_["capture"]["temperature_c"] = *temperature_c;
   if (o_.rig == "sim")
     result_["rig"] = {{"error_deg", o_.rig_error_deg}, {"placements", placements_}};
+  return 0;
+}
 
-  // 4. Solve and judge.
+int Calibration::judge(Solved& s) {
   show_state("solve and judge");
-  const auto sol = calib::solve(ctl_->capture(), o_.nominal_lsb_per_g);
-  calib::FitnessLimits limits;
-  limits.params.nominal_lsb_per_g = o_.nominal_lsb_per_g;
-  limits.max_placement_deg = o_.max_placement_deg;
-  limits.fixture_tolerance_deg = o_.fixture_tolerance_deg;
-  limits.min_samples = min_frames_per_face(limits.min_samples, o_.raw_divider);
-  const auto verdict = calib::assess(ctl_->capture(), sol, limits);
+  s.sol = calib::solve(ctl_->capture(), o_.nominal_lsb_per_g);
+  s.limits.params.nominal_lsb_per_g = o_.nominal_lsb_per_g;
+  s.limits.max_placement_deg = o_.max_placement_deg;
+  s.limits.fixture_tolerance_deg = o_.fixture_tolerance_deg;
+  s.limits.min_samples = min_frames_per_face(s.limits.min_samples, o_.raw_divider);
+  s.verdict = calib::assess(ctl_->capture(), s.sol, s.limits);
   calib::CertificateOptions co;
   co.fixture_tolerance_deg = o_.fixture_tolerance_deg;
   // The certificate, most of this step's CPU (50 000 tilt evaluations), is computed beside the
   // write, commit and compensation, which wait on the bus; the verification needs it first. It
   // works on copies (a second temperature round replaces the capture).
-  certifying_ =
-      std::async(std::launch::async, [capture = ctl_->capture(), sol, placement = verdict.placement,
-                                      co] { return calib::certify(capture, sol, placement, co); });
-  const auto rows = residuals(ctl_->capture(), calib::from_params(old_params_), sol.fit.X);
-  result_["residuals"] = residuals_json(rows);
-  result_["quality"] = {{"condition_number", sol.fit.condition_number},
-                        {"rms_residual_mg", sol.rms_residual_mg}};
-  result_["placement"] = placement_json(verdict.placement);
+  certifying_ = std::async(std::launch::async, [capture = ctl_->capture(), sol = s.sol,
+                                                placement = s.verdict.placement, co] {
+    return calib::certify(capture, sol, placement, co);
+  });
+  s.rows = residuals(ctl_->capture(), calib::from_params(old_params_), s.sol.fit.X);
+  result_["residuals"] = residuals_json(s.rows);
+  result_["quality"] = {{"condition_number", s.sol.fit.condition_number},
+                        {"rms_residual_mg", s.sol.rms_residual_mg}};
+  result_["placement"] = placement_json(s.verdict.placement);
   result_["max_placement_deg"] = o_.max_placement_deg;
-  say("\n%s", placement_text(verdict.placement, o_.max_placement_deg).c_str());
-  result_["verdict"] = verdict_json(verdict);
+  say("\n%s", placement_text(s.verdict.placement, o_.max_placement_deg).c_str());
+  result_["verdict"] = verdict_json(s.verdict);
   lap("solve_ms");
-  if (!verdict.fit()) {
-    certificate();  // the refused calibration's report shows it too
-    const std::string why = verdict_text(verdict);
-    result_["failed_step"] = "fitness";
-    result_["error"] = "the calibration is refused:" + why;
-    write_report(rows);  // the refused calibration's report, with its placement and certificate
-    return fail("fitness", "the calibration is refused:" + why, kExitFailed);
+  if (s.verdict.fit()) return 0;
+  certificate();  // the refused calibration's report shows it too
+  const std::string why = verdict_text(s.verdict);
+  result_["failed_step"] = "fitness";
+  result_["error"] = "the calibration is refused:" + why;
+  write_report(s.rows);  // the refused calibration's report, with its placement and certificate
+  return fail("fitness", "the calibration is refused:" + why, kExitFailed);
+}
+
+int Calibration::second_temperature(Solved& s) {
+  if (!o_.second_temperature_c) return 0;
+  const auto& t1 = s.temperature_c;
+  if (!t1)
+    return fail("second temperature", "the device reports no temperature (0x2020:4 = 0x8000)",
+                kExitFailed);
+  std::optional<double> t2;
+  if (const int rc = capture_round(2, o_.second_temperature_c, t2); rc != 0) return rc;
+  if (const int rc = slow_raw_after_capture(); rc != 0) return rc;
+  lap("capture_ms");
+  if (!t2)
+    return fail("second temperature", "the device reports no temperature (0x2020:4 = 0x8000)",
+                kExitFailed);
+  const auto sol2 = calib::solve(ctl_->capture(), o_.nominal_lsb_per_g);
+  const auto verdict2 = calib::assess(ctl_->capture(), sol2, s.limits);
+  result_["second_temperature"] = {{"temperature_c", *t2},
+                                   {"samples", ctl_->samples()},
+                                   {"quality",
+                                    {{"condition_number", sol2.fit.condition_number},
+                                     {"rms_residual_mg", sol2.rms_residual_mg}}},
+                                   {"placement", placement_json(verdict2.placement)},
+                                   {"verdict", verdict_json(verdict2)}};
+  if (!verdict2.fit())
+    return fail("fitness at the second temperature",
+                "the calibration is refused:" + verdict_text(verdict2), kExitFailed);
+  s.thermal = calib::fit_thermal(s.sol.fit.X, *t1, sol2.fit.X, *t2);
+  const calib::ThermalFit& thermal = *s.thermal;
+  nlohmann::json& tj = result_["thermal"];
+  tj = {{"ok", thermal.ok},
+        {"reference_c", *t1},
+        {"second_c", *t2},
+        {"cross_term", thermal.cross_term},
+        {"offset_lsb_per_c",
+         {thermal.model.offset_lsb_per_c(0), thermal.model.offset_lsb_per_c(1),
+          thermal.model.offset_lsb_per_c(2)}},
+        {"gain_ppm_per_c",
+         {thermal.model.gain_per_c(0) * 1e6, thermal.model.gain_per_c(1) * 1e6,
+          thermal.model.gain_per_c(2) * 1e6}}};
+  if (!thermal.ok) {
+    tj["reason"] = thermal.reason;
+    return fail("temperature fit", thermal.reason, kExitFailed);
   }
-  // 4b. The second temperature: the six faces again, their own verdict, the slopes.
-  std::optional<calib::ThermalFit> thermal;
-  if (o_.second_temperature_c) {
-    if (!t1)
-      return fail("second temperature", "the device reports no temperature (0x2020:4 = 0x8000)",
-                  kExitFailed);
-    if (const int rc = capture_round(2, o_.second_temperature_c, t2); rc != 0) return rc;
-    if (const int rc = slow_raw_after_capture(); rc != 0) return rc;
-    lap("capture_ms");
-    if (!t2)
-      return fail("second temperature", "the device reports no temperature (0x2020:4 = 0x8000)",
-                  kExitFailed);
-    const auto sol2 = calib::solve(ctl_->capture(), o_.nominal_lsb_per_g);
-    const auto verdict2 = calib::assess(ctl_->capture(), sol2, limits);
-    result_["second_temperature"] = {{"temperature_c", *t2},
-                                     {"samples", ctl_->samples()},
-                                     {"quality",
-                                      {{"condition_number", sol2.fit.condition_number},
-                                       {"rms_residual_mg", sol2.rms_residual_mg}}},
-                                     {"placement", placement_json(verdict2.placement)},
-                                     {"verdict", verdict_json(verdict2)}};
-    if (!verdict2.fit())
-      return fail("fitness at the second temperature",
-                  "the calibration is refused:" + verdict_text(verdict2), kExitFailed);
-    thermal = calib::fit_thermal(sol.fit.X, *t1, sol2.fit.X, *t2);
-    nlohmann::json& tj = result_["thermal"];
-    tj = {{"ok", thermal->ok},
-          {"reference_c", *t1},
-          {"second_c", *t2},
-          {"cross_term", thermal->cross_term},
-          {"offset_lsb_per_c",
-           {thermal->model.offset_lsb_per_c(0), thermal->model.offset_lsb_per_c(1),
-            thermal->model.offset_lsb_per_c(2)}},
-          {"gain_ppm_per_c",
-           {thermal->model.gain_per_c(0) * 1e6, thermal->model.gain_per_c(1) * 1e6,
-            thermal->model.gain_per_c(2) * 1e6}}};
-    if (!thermal->ok) {
-      tj["reason"] = thermal->reason;
-      return fail("temperature fit", thermal->reason, kExitFailed);
-    }
-    say("\ncalibrate: temperature slopes from %.2f and %.2f degC: offset %.4f %.4f %.4f "
-        "LSB/degC, gain %.2f %.2f %.2f ppm/degC (cross term %.2g)\n",
-        *t1, *t2, thermal->model.offset_lsb_per_c(0), thermal->model.offset_lsb_per_c(1),
-        thermal->model.offset_lsb_per_c(2), thermal->model.gain_per_c(0) * 1e6,
-        thermal->model.gain_per_c(1) * 1e6, thermal->model.gain_per_c(2) * 1e6,
-        thermal->cross_term);
-  }
+  say("\ncalibrate: temperature slopes from %.2f and %.2f degC: offset %.4f %.4f %.4f "
+      "LSB/degC, gain %.2f %.2f %.2f ppm/degC (cross term %.2g)\n",
+      *t1, *t2, thermal.model.offset_lsb_per_c(0), thermal.model.offset_lsb_per_c(1),
+      thermal.model.offset_lsb_per_c(2), thermal.model.gain_per_c(0) * 1e6,
+      thermal.model.gain_per_c(1) * 1e6, thermal.model.gain_per_c(2) * 1e6, thermal.cross_term);
+  return 0;
+}
+
+void Calibration::stage(Solved& s) {
   if (o_.rig == "sim")  // the second round's placements join it
     result_["rig"] = {{"error_deg", o_.rig_error_deg}, {"placements", placements_}};
   seal_capture_log();  // the last face is in: capture.log is what the calibration was solved from
-  const auto params = calib::to_params(sol.fit.X);
-  std::array<float, 12> staged{};
+  const auto params = calib::to_params(s.sol.fit.X);
   for (std::size_t i = 0; i < 12; ++i) {
-    staged[i] = static_cast<float>(params[i]);
-    result_["params"][std::string(calib::param_name(i))] = staged[i];
+    s.staged[i] = static_cast<float>(params[i]);
+    result_["params"][std::string(calib::param_name(i))] = s.staged[i];
   }
   for (int r = 0; r < 4; ++r)
-    result_["X"].push_back({sol.fit.X(r, 0), sol.fit.X(r, 1), sol.fit.X(r, 2)});
+    result_["X"].push_back({s.sol.fit.X(r, 0), s.sol.fit.X(r, 1), s.sol.fit.X(r, 2)});
+  s.crc = P::calib_crc32(s.staged);
   lap("solve_ms");  // the second round's solve and the thermal fit, with the first solve
-  // 5. Write, commit, read back the CRC.
+}
+
+int Calibration::commit(Solved& s) {
   show_state("write, commit");
   if (interrupted()) return fail("write", "interrupted (Ctrl-C)", kExitInterrupted);
   for (std::uint8_t i = 0; i < 12; ++i)
-    if (!sdo_ok(sdo_->write_float(0x2100, static_cast<std::uint8_t>(i + 1), staged[i]), "write"))
+    if (!sdo_ok(sdo_->write_float(0x2100, static_cast<std::uint8_t>(i + 1), s.staged[i]), "write"))
       return fail(failure_.first, failure_.second, kExitBus);
   lap("write_ms");
-  const std::uint32_t crc = P::calib_crc32(staged);
   if (interrupted()) return fail("commit", "interrupted (Ctrl-C)", kExitInterrupted);
-  if (!sdo_ok(sdo_->write(0x2100, 14, crc, 4), "commit"))
+  if (!sdo_ok(sdo_->write(0x2100, 14, s.crc, 4), "commit"))
     return fail(failure_.first, failure_.second, kExitFailed);
   std::uint32_t crc_live = 0;
   if (!sdo_ok(sdo_->read(0x2100, 13, crc_live), "verify"))
     return fail(failure_.first, failure_.second, kExitBus);
-  if (crc_live != crc)
+  if (crc_live != s.crc)
     return fail(
         "verify",
-        fmt::format("live CRC-32 0x{:08X} differs from the written 0x{:08X}", crc_live, crc),
+        fmt::format("live CRC-32 0x{:08X} differs from the written 0x{:08X}", crc_live, s.crc),
         kExitFailed);
   lap("commit_ms");
-  // 5b. Temperature compensation: referred to this capture's temperature, the slopes from the
-  // fit or kept (they belong to the part, the reference to the calibration).
-  if (t1) {
-    compensation_[0] = static_cast<std::int32_t>(std::lround(*t1 * 100.0));
-    if (thermal)
+  return 0;
+}
+
+int Calibration::write_compensation(const Solved& s) {
+  // Referred to this capture's temperature, the slopes from the fit or kept (they belong to the
+  // part, the reference to the calibration).
+  if (s.temperature_c) {
+    compensation_[0] = static_cast<std::int32_t>(std::lround(*s.temperature_c * 100.0));
+    if (s.thermal)
       for (int i = 0; i < 3; ++i) {
         compensation_[static_cast<std::size_t>(1 + i)] =
-            static_cast<std::int32_t>(std::lround(thermal->model.offset_lsb_per_c(i) * 1e6));
+            static_cast<std::int32_t>(std::lround(s.thermal->model.offset_lsb_per_c(i) * 1e6));
         compensation_[static_cast<std::size_t>(4 + i)] =
-            static_cast<std::int32_t>(std::lround(thermal->model.gain_per_c(i) * 1e9));
+            static_cast<std::int32_t>(std::lround(s.thermal->model.gain_per_c(i) * 1e9));
       }
     for (std::uint8_t i = 0; i < 7; ++i)
       if (!sdo_ok(sdo_->write(0x2102, static_cast<std::uint8_t>(i + 1),
@@ -440,13 +487,13 @@ int Calibration::run() {
         return fail(failure_.first, failure_.second, kExitFailed);
     result_["compensation"] = compensation_;
   }
-
   lap("compensation_ms");
-  const calib::Certificate& cert = certificate();
-  lap("solve_ms");  // the certificate's wait, if it was not done yet
-  // 5c. Verification positions, on the committed calibration.
+  return 0;
+}
+
+int Calibration::verify(const calib::Certificate& cert, const Solved& s,
+                        std::vector<VerifyResult>& checks) {
   show_state("verification positions");
-  std::vector<VerifyResult> checks;
   const int verified = verify_positions(cert.valid ? cert.p95_high_deg : 0.0, checks);
   nlohmann::json vj = nlohmann::json::array();
   double worst_deg = 0;
@@ -464,20 +511,24 @@ int Calibration::run() {
   result_["verification"] = vj;
   lap("verify_positions_ms");
   if (verified < 0) return fail(failure_.first, failure_.second, kExitBus);
-  if (verified == 0) {
-    result_["failed_step"] = "verify positions";
-    write_report(rows);  // the refused calibration's report, with its verification table
-    return fail("verify positions",
-                fmt::format("a verification position reads {:.3f} deg off, over its limit: not "
-                            "stored",
-                            worst_deg),
-                kExitFailed);
-  }
+  if (verified > 0) return 0;
+  result_["failed_step"] = "verify positions";
+  write_report(s.rows);  // the refused calibration's report, with its verification table
+  return fail("verify positions",
+              fmt::format("a verification position reads {:.3f} deg off, over its limit: not "
+                          "stored",
+                          worst_deg),
+              kExitFailed);
+}
 
-  // 5d. The certificate 0x2101 (0.001 deg), describing this calibration's CRC.
+int Calibration::write_certificate(const calib::Certificate& cert, const Solved& s,
+                                   const std::vector<VerifyResult>& checks) {
+  // 0.001 deg units.
   double placement_deg = 0;
-  for (const auto& pp : verdict.placement.pairs)
+  for (const auto& pp : s.verdict.placement.pairs)
     placement_deg = std::max(placement_deg, pp.angle_deg);
+  double worst_deg = 0;
+  for (const auto& c : checks) worst_deg = std::max(worst_deg, c.error_deg);
   auto mdeg = [](double deg) {
     return static_cast<std::uint32_t>(std::clamp<long>(std::lround(deg * 1000.0), 0, 65534));
   };
@@ -489,19 +540,20 @@ int Calibration::run() {
     if (!sdo_ok(sdo_->write(0x2101, static_cast<std::uint8_t>(i + 1), cert_od[i], 2),
                 "write certificate"))
       return fail(failure_.first, failure_.second, kExitFailed);
+  // Calendar time (not the calibration's clock): when the calibration was made.
   const auto made_s =
       static_cast<std::uint32_t>(std::chrono::duration_cast<std::chrono::seconds>(
                                      std::chrono::system_clock::now().time_since_epoch())
                                      .count());
-  if (!sdo_ok(sdo_->write(0x2101, 7, crc, 4), "write certificate") ||
+  if (!sdo_ok(sdo_->write(0x2101, 7, s.crc, 4), "write certificate") ||
       !sdo_ok(sdo_->write(0x2101, 8, made_s, 4), "write certificate"))
     return fail(failure_.first, failure_.second, kExitFailed);
   result_["calibrated_at_s"] = made_s;
   result_["certificate_od"] = cert_od;
-  // 5e. The traceability record 0x2101:9..15.
-  if (const int rc = write_record(t1, sol.rms_residual_mg, rows); rc != 0) return rc;
+  return 0;
+}
 
-  lap("certificate_ms");
+int Calibration::store(const Solved& s) {
   if (interrupted()) return fail("store", "interrupted (Ctrl-C)", kExitInterrupted);
   show_state("store");
   // The store fsyncs on the device: allow it more than a plain SDO transfer.
@@ -511,11 +563,11 @@ int Calibration::run() {
   if (!stored) {
     if (sdo_->failure().error == P::Error::kTimeout) {
       std::uint32_t live = 0;
-      if (sdo_->read(0x2100, 13, live) && live == crc)
+      if (sdo_->read(0x2100, 13, live) && live == s.crc)
         return fail("store",
                     "no answer to the store request; the device runs the new parameters "
                     "(CRC-32 " +
-                        fmt::format("0x{:08X}", crc) +
+                        fmt::format("0x{:08X}", s.crc) +
                         ") but whether they "
                         "are stored is unknown: read 0x2100:13 after a restart",
                     kExitBus);
@@ -525,33 +577,35 @@ int Calibration::run() {
   // A store inside the session ends it and relocks the device: nothing left to stop.
   session_started_ = false;
   report_streams(false);
+  return 0;
+}
+
+void Calibration::report(const calib::Certificate& cert, const Solved& s, std::int64_t t0_ms) {
   result_["bus"]["sdo_budget_wait_ms"] = budget_wait_ms_;
-  result_["crc32"] = crc;
+  result_["crc32"] = s.crc;
   result_["ok"] = true;
   lap("store_ms");
-  result_["duration_s"] = (calibrate_mono_ms() - t0) / 1000.0;
-  timings_["total_ms"] = calibrate_mono_ms() - t0;
+  result_["duration_s"] = (now_ms() - t0_ms) / 1000.0;
+  timings_["total_ms"] = now_ms() - t0_ms;
   result_["timings"] = timings_;
 
-  // 6. Report.
-  show_state(fmt::format("stored, CRC-32 0x{:08X} (was 0x{:08X}), p95 {:.3f} deg", crc, crc_before_,
-                         cert.p95_deg));
-  say("\ncalibrate: stored, CRC-32 0x%08X (was 0x%08X)\n", crc, crc_before_);
+  show_state(fmt::format("stored, CRC-32 0x{:08X} (was 0x{:08X}), p95 {:.3f} deg", s.crc,
+                         crc_before_, cert.p95_deg));
+  say("\ncalibrate: stored, CRC-32 0x%08X (was 0x%08X)\n", s.crc, crc_before_);
   say("%-8s %8s  %-28s %-28s %10s %10s\n", "position", "samples", "residual before x,y,z mg",
       "residual after x,y,z mg", "|g| before", "|g| after");
-  for (const auto& r : rows)
+  for (const auto& r : s.rows)
     say("%-8s %8llu  %8.2f %8.2f %8.2f   %8.3f %8.3f %8.3f   %9.2f %9.3f\n",
         std::string(calib::position_name(r.position)).c_str(),
         static_cast<unsigned long long>(r.samples), r.before_mg[0], r.before_mg[1], r.before_mg[2],
         r.after_mg[0], r.after_mg[1], r.after_mg[2], r.g_error_before_mg, r.g_error_after_mg);
   if (!o_.out_dir.empty()) {
     std::ofstream(o_.out_dir + "/result.json") << result_.dump(2) << "\n";
-    write_report(rows);
+    write_report(s.rows);
     say("calibrate: kept %s/{capture.log,result.json,report.html,report.svg}\n",
         o_.out_dir.c_str());
   }
   if (o_.json) std::cout << result_.dump(2) << std::endl;
-  return kExitOk;
 }
 
 }  // namespace inclino::gateway

@@ -38,7 +38,7 @@ std::string still_timeout(const VerifyTarget& t, int seconds) {
 
 Calibration::FrameWait Calibration::next_frame(std::uint32_t id, std::int64_t deadline_ms,
                                                bus::RxFrame& rx) {
-  while (calibrate_mono_ms() < deadline_ms) {
+  while (now_ms() < deadline_ms) {
     if (!keep_alive()) return FrameWait::kFailed;
     if (raw_bus_->receive(rx, 50) == bus::BusStatus::kOk && rx.frame.id == id)
       return FrameWait::kFrame;
@@ -52,7 +52,7 @@ bool Calibration::wait_samples(int samples) {
   }
   const int frames = (samples + raw_divider_now_ - 1) / raw_divider_now_;
   const auto raw_id = static_cast<std::uint32_t>(protocol::kRawBase + o_.node);
-  const auto deadline = calibrate_mono_ms() + 5000;
+  const auto deadline = now_ms() + 5000;
   for (int seen = 0; seen < frames; ++seen) {
     bus::RxFrame rx;
     const FrameWait got = next_frame(raw_id, deadline, rx);
@@ -83,7 +83,7 @@ bool Calibration::start_snapshots() {
                          {protocol::kEmcyBase + n, 0x7FF}});
   // A node that sends no Accel frame although 0x1801 says it should (a J1939-only node sends
   // no TPDO but Raw) is read over SDO.
-  const auto deadline = calibrate_mono_ms() + std::max<std::int64_t>(1000, 3 * period_ms);
+  const auto deadline = now_ms() + std::max<std::int64_t>(1000, 3 * period_ms);
   bus::RxFrame rx;
   const FrameWait first = next_frame(protocol::kAccelBase + n, deadline, rx);
   if (first != FrameWait::kTimeout) return first == FrameWait::kFrame;
@@ -96,7 +96,7 @@ bool Calibration::snapshot(Eigen::Vector3d& g_housing) {
   Eigen::Vector3d body;
   if (accel_every_ > 0) {
     const auto accel_id = static_cast<std::uint32_t>(protocol::kAccelBase + o_.node);
-    const auto deadline = calibrate_mono_ms() + 5000;
+    const auto deadline = now_ms() + 5000;
     for (int seen = 0; seen < accel_every_;) {
       bus::RxFrame rx;
       const FrameWait got = next_frame(accel_id, deadline, rx);
@@ -146,9 +146,9 @@ int Calibration::verify_positions(double predicted_deg, std::vector<VerifyResult
     }
     // The last kSnapshots readings, once still and near the position.
     std::vector<Eigen::Vector3d> snaps;
-    const auto deadline = calibrate_mono_ms() + timeout_ms;
+    const auto deadline = now_ms() + timeout_ms;
     for (;;) {
-      if (interrupted() || calibrate_mono_ms() > deadline) {
+      if (interrupted() || now_ms() > deadline) {
         failure_ = {"verify positions",
                     interrupted() ? "interrupted (Ctrl-C)" : still_timeout(t, timeout_ms / 1000)};
         return -1;

@@ -1,4 +1,5 @@
 // `calibrate`: the command line of the six-position calibration (gateway/calibrate/calibration.hpp).
+#include <atomic>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
@@ -11,6 +12,14 @@
 #include "gateway/common.hpp"
 
 namespace inclino::gateway {
+
+namespace {
+
+// Set by SIGINT/SIGTERM: the calibration's cancellation (the running step fails, nothing is
+// written after it).
+std::atomic<bool> g_cancel{false};
+
+}  // namespace
 
 void add_calibrate_command(CLI::App& app, int& exit_code) {
   auto* sub = app.add_subcommand("calibrate", "Six-position calibration of a device over CAN");
@@ -162,14 +171,14 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
       }
       o->nodes = *nodes;
     }
-    std::signal(SIGINT, [](int) { g_calibrate_abort = true; });
-    std::signal(SIGTERM, [](int) { g_calibrate_abort = true; });
+    std::signal(SIGINT, [](int) { g_cancel = true; });
+    std::signal(SIGTERM, [](int) { g_cancel = true; });
     if (!o->nodes.empty()) {
-      exit_code = run_batch(*o);
+      exit_code = run_batch(*o, g_cancel);
       return;
     }
-    Calibration c(*o);
-    exit_code = c.run();
+    Calibration c(*o, calibrate_mono_ms, g_cancel);
+    exit_code = run_on_socketcan(c, o->iface);
   });
 }
 

@@ -1,7 +1,8 @@
 # tests/gateway/ mirrors gateway/: every *_test.cpp below here is one part of the unit-test binary.
+# inclino_device: calibration_inprocess_test runs a calibration against a real device in process.
 file(GLOB_RECURSE INCLINO_GATEWAY_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 inclino_gtest(gateway_unit_tests unit SOURCES ${INCLINO_GATEWAY_TESTS}
-              LIBS inclino_gateway)
+              LIBS inclino_gateway inclino_device)
 add_dependencies(gateway_unit_tests inclino-gateway)
 target_compile_definitions(gateway_unit_tests PRIVATE
                            INCLINO_GATEWAY_BIN="$<TARGET_FILE:inclino-gateway>")

@@ -8,6 +8,7 @@
 // The outcomes are checked against what the gateway does not compute: the rig's set angles
 // (the simulator's truth), the device's own store file read back by the device's loader and a
 // device booted from it, zlib's CRC-32 of capture.log, and the offline `solve --log`.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <zlib.h>
 
@@ -22,6 +23,7 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <random>
+#include <regex>
 #include <set>
 #include <string>
 #include <vector>
@@ -242,7 +244,11 @@ TEST_F(CalibrationInProcess, SixFacesStoreAndVerifyMakeTheDeviceReadTheRigWithin
 
   Calibration c(options(), bench.clock(), cancel_);
   const auto t0_ms = bench.now_ms();
-  ASSERT_EQ(bench.calibrate(c), kExitOk) << c.result().dump(2);
+  ::testing::internal::CaptureStderr();
+  const int rc = bench.calibrate(c);
+  const std::string said = ::testing::internal::GetCapturedStderr();
+  ASSERT_EQ(rc, kExitOk) << said;
+  EXPECT_NE(said.find("[6/6]"), std::string::npos);  // the progress was shown
   const nlohmann::json r = c.result();
   std::printf("calibration: %.1f s of device time\n", (bench.now_ms() - t0_ms) / 1000.0);
 
@@ -301,6 +307,22 @@ TEST_F(CalibrationInProcess, SixFacesStoreAndVerifyMakeTheDeviceReadTheRigWithin
             std::lround(r["capture"]["temperature_c"].get<double>() * 100));
   EXPECT_EQ(cfg.certificate.station.view(), "EOL-3 fixture A, seat 1");
   EXPECT_EQ(cfg.certificate.operator_name.view(), "qa-7");
+  // The record in result.json: the run's own figures (the capture's temperature, the fit's
+  // residuals in 0.001 mg, capture.log's CRC-32, the options, --version).
+  const auto version = test::run("--version 2>/dev/null");
+  ASSERT_EQ(version.status, 0);
+  const nlohmann::json want_record{
+      {"temperature_cdegc", std::lround(r["capture"]["temperature_c"].get<double>() * 100)},
+      {"residual_rms_ug", std::lround(r["quality"]["rms_residual_mg"].get<double>() * 1000)},
+      {"residual_max_ug", std::lround(after_mg * 1000)},
+      {"capture_crc", fmt::format("0x{:08X}", log_crc)},
+      {"gateway_version", version.out.substr(0, version.out.find_last_not_of("\n") + 1)},
+      {"station", "EOL-3 fixture A, seat 1"},
+      {"operator", "qa-7"}};
+  EXPECT_EQ(r["record"], want_record);
+  EXPECT_EQ(cfg.certificate.residual_rms_ug, want_record["residual_rms_ug"].get<long>());
+  EXPECT_EQ(cfg.certificate.residual_max_ug, want_record["residual_max_ug"].get<long>());
+  EXPECT_EQ(cfg.certificate.gateway_version.view(), want_record["gateway_version"]);
   for (const char* name : {"capture.log", "result.json", "report.html", "report.svg"})
     EXPECT_GT(std::filesystem::file_size(out(name)), 0u) << name;
   EXPECT_EQ(nlohmann::json::parse(file_text(out("result.json"))), r);
@@ -350,7 +372,10 @@ TEST_F(CalibrationInProcess, AFaceOneDegreeOffIsRefusedAndTheDeviceKeepsItsParam
   EXPECT_FALSE(r["ok"]);
   EXPECT_EQ(r["failed_step"], "fitness");
   EXPECT_FALSE(r["verdict"]["fit"]);
-  EXPECT_NE(r["error"].get<std::string>().find("pair placement"), std::string::npos) << r["error"];
+  EXPECT_TRUE(std::regex_search(r["error"].get<std::string>(),
+                                std::regex(R"([xyz]_down/[xyz]_up: pair placement \d+\.\d+ deg )"
+                                           R"(exceeds 0\.5 deg)")))
+      << r["error"];
   // A pair reads |d+ + d-| of its two faces' errors: 0..2 deg against the 0.5 deg default.
   double worst_pair = 0;
   for (const auto& q : r["placement"])
@@ -385,7 +410,10 @@ TEST_F(CalibrationInProcess, AVerificationPositionOneDegreeOffIsRefusedAndTheCom
   auto o = options();
   o.rig_verify_error_deg = 1;  // a bumped block
   Calibration c(o, bench.clock(), cancel_);
+  ::testing::internal::CaptureStderr();
   EXPECT_EQ(bench.calibrate(c), kExitFailed);
+  const std::string said = ::testing::internal::GetCapturedStderr();
+  EXPECT_NE(said.find("the device keeps its previous parameters"), std::string::npos) << said;
   const nlohmann::json r = c.result();
   EXPECT_EQ(r["failed_step"], "verify positions");
   EXPECT_TRUE(r["verdict"]["fit"]);  // the faces were fine

@@ -54,18 +54,20 @@
 #include "crypto/secret.hpp"
 #include "gateway/calibrate/capture_controller.hpp"
 #include "gateway/calibrate/raw_stream.hpp"
-#include "gateway/report/report.hpp"
-#include "gateway/master/sdo_client.hpp"
 #include "gateway/calibrate/verify_positions.hpp"
+#include "gateway/master/sdo_client.hpp"
+#include "gateway/report/report.hpp"
 
 namespace inclino::gateway {
 
-class BatchLink;  // gateway/calibrate/calibration_batch.hpp: the table and the board shared by a batch
+class BatchLink;  // gateway/calibrate/calibration_batch.hpp: the table and the board shared by a
+                  // batch
 
 struct CalibrateOptions {
   std::string iface = "vcan0";
   int node = 1;
-  std::vector<int> nodes;  // --nodes: a batch (gateway/calibrate/calibration_batch.hpp); empty: `node`
+  std::vector<int>
+      nodes;  // --nodes: a batch (gateway/calibrate/calibration_batch.hpp); empty: `node`
   // --station, --operator: the record's (0x2101:14, :15) and the batch report's.
   std::string station, operator_name;
   std::string secret_file;
@@ -84,8 +86,8 @@ struct CalibrateOptions {
   std::vector<VerifyTarget> verify;            // verification positions (empty: none)
   // How well a verification position is known (default: operator 0.1, sim rig 0).
   std::optional<double> verify_tolerance_deg;
-  // A batch's bus (gateway/calibrate/bus_plan.hpp): --bitrate, --max-bus-load, and what the plan sets in
-  // each unit's session: Raw every raw_divider-th sample (0x2200:5), Tilt and Accel paused
+  // A batch's bus (gateway/calibrate/bus_plan.hpp): --bitrate, --max-bus-load, and what the plan
+  // sets in each unit's session: Raw every raw_divider-th sample (0x2200:5), Tilt and Accel paused
   // (0x2200:6 = 3 when quiet).
   int sdo_timeout_ms = 1000;  // --sdo-timeout-ms: how long each SDO answer may take
   double bit_rate_bps = 250'000;

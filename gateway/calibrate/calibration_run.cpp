@@ -13,6 +13,8 @@
 #include <iostream>
 #include <numbers>
 
+#include "app/exit_code.hpp"
+#include "app/version.hpp"
 #include "calib/angles.hpp"
 #include "calib/certificate.hpp"
 #include "calib/decompose.hpp"
@@ -24,11 +26,9 @@
 #include "gateway/calibrate/calibration_batch.hpp"
 #include "gateway/calibrate/calibration_record.hpp"
 #include "gateway/calibrate/capture_log.hpp"
-#include "app/exit_code.hpp"
-#include "app/version.hpp"
+#include "gateway/calibrate/rig.hpp"
 #include "gateway/common.hpp"
 #include "gateway/master/nmt_master.hpp"
-#include "gateway/calibrate/rig.hpp"
 #include "protocol/frames.hpp"
 #include "protocol/object_dictionary.hpp"
 
@@ -359,10 +359,9 @@ int Calibration::judge(Solved& s) {
   // The certificate, most of this step's CPU (50 000 tilt evaluations), is computed beside the
   // write, commit and compensation, which wait on the bus; the verification needs it first. It
   // works on copies (a second temperature round replaces the capture).
-  certifying_ = std::async(std::launch::async, [capture = ctl_->capture(), sol = s.sol,
-                                                placement = s.verdict.placement, co] {
-    return calib::certify(capture, sol, placement, co);
-  });
+  certifying_ = std::async(std::launch::async,
+                           [capture = ctl_->capture(), sol = s.sol, placement = s.verdict.placement,
+                            co] { return calib::certify(capture, sol, placement, co); });
   s.rows = residuals(ctl_->capture(), calib::from_params(old_params_), s.sol.fit.X);
   result_["residuals"] = residuals_json(s.rows);
   result_["quality"] = {{"condition_number", s.sol.fit.condition_number},

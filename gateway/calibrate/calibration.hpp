@@ -185,7 +185,7 @@ class Calibration {
   // Step 6: the summary, result.json and the report; `t0_ms` when run() started.
   void report(const calib::Certificate& cert, const Solved& s, std::int64_t t0_ms);
 
-  // The certificate being computed beside the write and commit (cmd_calibrate.cpp): waits for
+  // The certificate being computed beside the write and commit (judge()): waits for
   // it the first time, puts it into result.json and the log, and returns it.
   const calib::Certificate& certificate();
   // In a batch (o_.quiet): Raw down to 1 Hz once the last face is captured; 0 or the exit status.

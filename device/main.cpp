@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "app/version.hpp"
 #include "bus/socketcan.hpp"
 #include "calib/model.hpp"
 #include "calib/mounting.hpp"
@@ -86,6 +87,7 @@ int main(int argc, char** argv) {
       "  inclino-device --check-store /var/lib/inclino.store\n"
       "  inclino-device --print-sim-truth --sim-seed 7\n"
       "Exit status: 0 clean stop, 1 runtime failure, 2 bad command line or unusable input."};
+  app.set_version_flag("--version", kDeviceVersion);
   std::string can_iface = "none";
   std::string node_arg;
   std::uint32_t serial = 0;

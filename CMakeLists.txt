@@ -79,6 +79,8 @@ add_subdirectory(bus)
 add_subdirectory(app)
 add_subdirectory(device)
 add_subdirectory(gateway)
+# cmake --install: binaries, DBC and EDS files, docs, the systemd unit and its config.
+add_subdirectory(packaging)
 
 if(INCLINO_TESTS)
   enable_testing()

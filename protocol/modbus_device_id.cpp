@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include "protocol/object_dictionary.hpp"
+#include "protocol/utc_time.hpp"
 
 namespace inclino::protocol {
 
@@ -38,25 +39,6 @@ std::size_t object_bytes(const DeviceIdObject& o) {
 
 }  // namespace
 
-std::string iso8601_utc(std::uint32_t seconds) {
-  const std::int64_t days = seconds / 86400;
-  const std::uint32_t sod = seconds % 86400;
-  const std::int64_t z = days + 719468;
-  const std::int64_t era = z / 146097;  // z >= 0 for every uint32 time
-  const std::int64_t doe = z - era * 146097;
-  const std::int64_t yoe = (doe - doe / 1460 + doe / 36524 - doe / 146096) / 365;
-  const std::int64_t doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-  const std::int64_t mp = (5 * doy + 2) / 153;
-  const std::int64_t day = doy - (153 * mp + 2) / 5 + 1;
-  const std::int64_t month = mp < 10 ? mp + 3 : mp - 9;
-  const std::int64_t year = yoe + era * 400 + (month <= 2 ? 1 : 0);
-  char text[32];
-  std::snprintf(text, sizeof text, "%04lld-%02lld-%02lldT%02u:%02u:%02uZ",
-                static_cast<long long>(year), static_cast<long long>(month),
-                static_cast<long long>(day), sod / 3600, sod / 60 % 60, sod % 60);
-  return text;
-}
-
 std::vector<DeviceIdObject> device_id_objects(const DeviceIdentity& id) {
   char crc[16];
   std::snprintf(crc, sizeof crc, "0x%08X", id.calib_crc);
@@ -69,7 +51,8 @@ std::vector<DeviceIdObject> device_id_objects(const DeviceIdentity& id) {
       {kIdModelName, od_text(0x1009)},
       {kIdUserApplicationName, od_text(0x100A)},
       {kIdSerialNumber, std::to_string(id.serial)},
-      {kIdCalibrationDate, id.cert_time_s == 0 ? "not recorded" : iso8601_utc(id.cert_time_s)},
+      {kIdCalibrationDate,
+       id.cert_time_s == 0 ? "not recorded" : iso8601_utc(id.cert_time_s) + "Z"},
       {kIdCalibrationCrc, crc},
   };
 }

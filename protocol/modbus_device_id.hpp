@@ -70,7 +70,4 @@ std::vector<DeviceIdObject> device_id_objects(const DeviceIdentity& identity);
 Result<std::vector<std::uint8_t>> device_id_response(std::span<const std::uint8_t> request,
                                                      std::span<const DeviceIdObject> objects);
 
-// `seconds` since 1970-01-01 UTC as ISO 8601 "YYYY-MM-DDThh:mm:ssZ" (proleptic Gregorian).
-std::string iso8601_utc(std::uint32_t seconds);
-
 }  // namespace inclino::protocol

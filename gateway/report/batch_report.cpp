@@ -6,6 +6,8 @@
 #include <cctype>
 #include <cmath>
 
+#include "protocol/utc_time.hpp"
+
 namespace inclino::gateway {
 
 namespace {
@@ -266,6 +268,12 @@ bool embeddable_svg(std::string_view svg) {
          lower.find("<foreignobject") == std::string::npos;
 }
 
+// Unix time as ISO 8601 in UTC without a zone, "YYYY-MM-DDThh:mm:ss" (JUnit's timestamp): the
+// whole second at or before `unix_s`.
+std::string utc_text(double unix_s) {
+  return protocol::iso8601_utc(static_cast<std::int64_t>(std::floor(unix_s)));
+}
+
 }  // namespace
 
 const char* outcome_name(UnitOutcome outcome) {
@@ -371,8 +379,8 @@ std::string batch_json(const BatchInfo& info, const std::vector<BatchUnit>& unit
                             {"hostname", info.hostname.empty() ? info.station : info.hostname},
                             {"started_at_s", info.started_at_s},
                             {"finished_at_s", info.finished_at_s},
-                            {"started_at", iso8601_utc(info.started_at_s) + "Z"},
-                            {"finished_at", iso8601_utc(info.finished_at_s) + "Z"},
+                            {"started_at", utc_text(info.started_at_s) + "Z"},
+                            {"finished_at", utc_text(info.finished_at_s) + "Z"},
                             {"duration_s", batch_seconds(info)},
                             {"options", info.options},
                             {"ok", c.units > 0 && c.passed == c.units},
@@ -401,7 +409,7 @@ std::string batch_junit_xml(const BatchInfo& info, const std::vector<BatchUnit>&
   x += fmt::format(
       "  <testsuite name=\"{}\" tests=\"{}\" failures=\"{}\" errors=\"{}\" skipped=\"0\" "
       "time=\"{}\" timestamp=\"{}\" hostname=\"{}\" id=\"0\" package=\"inclino\">\n",
-      xml_escape(suite_name), c.units, c.refused, c.errors, time, iso8601_utc(info.started_at_s),
+      xml_escape(suite_name), c.units, c.refused, c.errors, time, utc_text(info.started_at_s),
       xml_escape(info.hostname.empty() ? info.station : info.hostname));
   x += "    <properties>\n";
   const char* in = "      ";
@@ -462,8 +470,8 @@ std::string batch_html(const BatchInfo& info, const std::vector<BatchUnit>& unit
       "<p>Station {} &middot; operator {} &middot; {} &middot; started {} UTC &middot; "
       "{:.1f} s</p><p><b>{} units: {} passed, {} refused, {} errors</b></p>",
       html_escape(info.station), html_escape(info.station), html_escape(info.operator_name),
-      html_escape(info.gateway_version), iso8601_utc(info.started_at_s), batch_seconds(info),
-      c.units, c.passed, c.refused, c.errors);
+      html_escape(info.gateway_version), utc_text(info.started_at_s), batch_seconds(info), c.units,
+      c.passed, c.refused, c.errors);
   h += "<table border='1' cellspacing='0'><tr><th>node</th><th>serial</th><th>verdict</th>"
        "<th>certificate p95 deg</th><th>largest verification error deg</th><th>CRC-32</th>"
        "<th>duration s</th><th>reason</th></tr>";
@@ -499,24 +507,6 @@ std::string xml_escape(std::string_view text) {
 
 std::string html_escape(std::string_view text) {
   return escape(text, "&#39;");
-}
-
-std::string iso8601_utc(double unix_s) {
-  // days_from_civil's inverse (H. Hinnant, "chrono-Compatible Low-Level Date Algorithms").
-  const auto t = static_cast<std::int64_t>(std::floor(unix_s));
-  std::int64_t days = t >= 0 ? t / 86400 : -((-t + 86399) / 86400);
-  const std::int64_t sod = t - days * 86400;
-  days += 719468;
-  const std::int64_t era = (days >= 0 ? days : days - 146096) / 146097;
-  const std::int64_t doe = days - era * 146097;
-  const std::int64_t yoe = (doe - doe / 1460 + doe / 36524 - doe / 146096) / 365;
-  const std::int64_t doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-  const std::int64_t mp = (5 * doy + 2) / 153;
-  const std::int64_t d = doy - (153 * mp + 2) / 5 + 1;
-  const std::int64_t m = mp < 10 ? mp + 3 : mp - 9;
-  const std::int64_t y = yoe + era * 400 + (m <= 2 ? 1 : 0);
-  return fmt::format("{:04d}-{:02d}-{:02d}T{:02d}:{:02d}:{:02d}", y, m, d, sod / 3600,
-                     sod / 60 % 60, sod % 60);
 }
 
 }  // namespace inclino::gateway

@@ -88,7 +88,5 @@ std::string batch_html(const BatchInfo& info, const std::vector<BatchUnit>& unit
 std::string xml_escape(std::string_view text);
 // The same for HTML (' as &#39;).
 std::string html_escape(std::string_view text);
-// Unix time as ISO 8601 in UTC without a zone, "YYYY-MM-DDThh:mm:ss" (JUnit's timestamp).
-std::string iso8601_utc(double unix_s);
 
 }  // namespace inclino::gateway

@@ -349,16 +349,6 @@ TEST(ProtoModbusWords, CdabSwapsTheWordsOnly) {
             (std::array<std::uint16_t, 2>{0x0000, 0xC148}));
 }
 
-TEST(ProtoModbusDeviceId, Iso8601Utc) {
-  // Expected strings from Python's datetime.fromtimestamp(t, timezone.utc).
-  EXPECT_EQ(iso8601_utc(0), "1970-01-01T00:00:00Z");
-  EXPECT_EQ(iso8601_utc(951782400), "2000-02-29T00:00:00Z");
-  EXPECT_EQ(iso8601_utc(1709210096), "2024-02-29T12:34:56Z");
-  EXPECT_EQ(iso8601_utc(1766000000), "2025-12-17T19:33:20Z");
-  EXPECT_EQ(iso8601_utc(1798761600), "2027-01-01T00:00:00Z");
-  EXPECT_EQ(iso8601_utc(4294967295u), "2106-02-07T06:28:15Z");
-}
-
 std::vector<std::uint8_t> bytes_of(std::initializer_list<int> v) {
   std::vector<std::uint8_t> out;
   for (int b : v) out.push_back(static_cast<std::uint8_t>(b));

@@ -245,13 +245,5 @@ TEST(BatchReport, HtmlEmbedsEveryPlotAndNothingExternal) {
   EXPECT_NE(h.find("<tr class='refused'><td><a href='#node-9'>9</a>"), std::string::npos);
 }
 
-TEST(BatchReport, Iso8601MatchesDateMinusU) {
-  EXPECT_EQ(iso8601_utc(0), "1970-01-01T00:00:00");
-  EXPECT_EQ(iso8601_utc(951782400), "2000-02-29T00:00:00");
-  EXPECT_EQ(iso8601_utc(1797496967.9), "2026-12-17T08:42:47");
-  EXPECT_EQ(iso8601_utc(4102444800), "2100-01-01T00:00:00");
-  EXPECT_EQ(iso8601_utc(-1), "1969-12-31T23:59:59");
-}
-
 }  // namespace
 }  // namespace inclino::gateway

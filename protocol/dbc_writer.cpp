@@ -20,6 +20,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "protocol/dbc_text.hpp"
 #include "protocol/frames.hpp"
 #include "protocol/lss.hpp"
 #include "protocol/nmt.hpp"
@@ -220,12 +221,6 @@ std::string phys(std::int64_t raw, int divisor) {
   return num(static_cast<double>(raw) / divisor);
 }
 
-std::string quote(std::string_view text) {
-  std::string out;
-  for (const char c : text) out += (c == '"') ? '\'' : c;
-  return out;
-}
-
 std::string hex(std::uint32_t v, int width) {
   char buf[16];
   std::snprintf(buf, sizeof buf, "0x%0*X", width, v);
@@ -245,45 +240,14 @@ void od_scale(std::string_view unit, int& divisor, std::string& out_unit) {
   }
 }
 
-struct Writer {
-  std::string out;
-  std::vector<std::string> comments, attrs, vals, valtypes, muls;
+// A signal of factor 1/divisor and offset 0 (every signal of the CANopen DBC).
+void signal(DbcText& w, std::string_view name, std::string_view mux, int start, int size, bool sgn,
+            int divisor, std::string_view lo, std::string_view hi, std::string_view unit,
+            std::string_view receiver) {
+  w.signal(name, mux, start, size, sgn, factor_text(divisor), "0", lo, hi, unit, receiver);
+}
 
-  void line(const std::string& s) { out += s + "\n"; }
-
-  void signal(std::uint32_t id, const std::string& name, const std::string& mux, int start,
-              int size, bool sgn, int divisor, const std::string& lo, const std::string& hi,
-              const std::string& unit, const char* receiver) {
-    line(" SG_ " + name + " " + (mux.empty() ? "" : mux + " ") + ": " + std::to_string(start) +
-         "|" + std::to_string(size) + "@1" + (sgn ? "-" : "+") + " (" + factor_text(divisor) +
-         ",0) [" + lo + "|" + hi + "] \"" + unit + "\" " + receiver);
-    (void)id;
-  }
-  void comment(std::uint32_t id, const std::string& sig, std::string_view text) {
-    comments.push_back("CM_ SG_ " + std::to_string(id) + " " + sig + " \"" + quote(text) + "\";");
-  }
-  void values(std::uint32_t id, const std::string& sig,
-              const std::vector<std::pair<std::int64_t, std::string>>& table) {
-    std::string s = "VAL_ " + std::to_string(id) + " " + sig;
-    for (const auto& [v, text] : table) {
-      // Appended piecewise: GCC 12 at -O3 warns (-Wrestrict) on "literal" + std::string&&.
-      s += ' ';
-      s += std::to_string(v);
-      s += " \"" + quote(text) + "\"";
-    }
-    vals.push_back(s + " ;");
-  }
-  void mul(std::uint32_t id, const std::string& sig, const std::string& muxer,
-           const std::vector<std::pair<std::uint32_t, std::uint32_t>>& ranges) {
-    std::string s = "SG_MUL_VAL_ " + std::to_string(id) + " " + sig + " " + muxer + " ";
-    for (std::size_t i = 0; i < ranges.size(); ++i)
-      s += (i ? ", " : "") + std::to_string(ranges[i].first) + "-" +
-           std::to_string(ranges[i].second);
-    muls.push_back(s + ";");
-  }
-};
-
-using ValueTable = std::vector<std::pair<std::int64_t, std::string>>;  // raw value, text
+using ValueTable = DbcText::Values;  // raw value, text
 
 constexpr std::int64_t cs(NmtCommand c) {
   return static_cast<std::uint8_t>(c);
@@ -455,38 +419,36 @@ ValueTable object_values(bool writable, bool expedited) {
 }
 
 // The SDO request (download = true: 0x600+n) or response message.
-void write_sdo(Writer& w, int node, bool request) {
+void write_sdo(DbcText& w, int node, bool request) {
   const std::uint32_t id = (request ? kSdoRxBase : kSdoTxBase) + static_cast<std::uint32_t>(node);
   const char* rx = request ? "Inclino" : "Gateway";
   const std::string data_mux = request ? "DownloadObject" : "UploadObject";
-  w.line("BO_ " + std::to_string(id) +
-         (request ? " SdoRequest: 8 Gateway" : " SdoResponse: 8 Inclino"));
-  w.signal(id, "Command", "M", 0, 8, false, 1, "0", "255", "", rx);
+  w.message(id, request ? "SdoRequest" : "SdoResponse", 8, request ? "Gateway" : "Inclino");
+  signal(w, "Command", "M", 0, 8, false, 1, "0", "255", "", rx);
   const std::uint32_t first = request ? kSdoDownload4 : kSdoUpload4;
-  w.signal(id, data_mux, "m" + std::to_string(first) + "M", 8, 24, false, 1, "0", "16777215", "",
-           rx);
+  signal(w, data_mux, "m" + std::to_string(first) + "M", 8, 24, false, 1, "0", "16777215", "", rx);
   const std::string plain = request ? "UploadObject" : "DownloadObject";
   const std::uint32_t plain_cs = request ? kSdoUploadRequest : kSdoDownloadResponse;
-  w.signal(id, plain, "m" + std::to_string(plain_cs), 8, 24, false, 1, "0", "16777215", "", rx);
-  w.signal(id, "AbortObject", "m128", 8, 24, false, 1, "0", "16777215", "", rx);
-  w.signal(id, "AbortCode", "m128", 32, 32, false, 1, "0", "4294967295", "", rx);
+  signal(w, plain, "m" + std::to_string(plain_cs), 8, 24, false, 1, "0", "16777215", "", rx);
+  signal(w, "AbortObject", "m128", 8, 24, false, 1, "0", "16777215", "", rx);
+  signal(w, "AbortCode", "m128", 32, 32, false, 1, "0", "4294967295", "", rx);
 
   if (request) {
-    w.mul(id, data_mux, "Command",
-          {{kSdoDownloadUnsized, kSdoDownload4},
-           {kSdoDownload3, kSdoDownload3},
-           {kSdoDownload2, kSdoDownload2},
-           {kSdoDownload1, kSdoDownload1}});
+    w.multiplexed(id, data_mux, "Command",
+                  {{kSdoDownloadUnsized, kSdoDownload4},
+                   {kSdoDownload3, kSdoDownload3},
+                   {kSdoDownload2, kSdoDownload2},
+                   {kSdoDownload1, kSdoDownload1}});
   } else {
-    w.mul(id, data_mux, "Command",
-          {{kSdoUploadUnsized, kSdoUpload4},
-           {kSdoUpload3, kSdoUpload3},
-           {kSdoUpload2, kSdoUpload2},
-           {kSdoUpload1, kSdoUpload1}});
+    w.multiplexed(id, data_mux, "Command",
+                  {{kSdoUploadUnsized, kSdoUpload4},
+                   {kSdoUpload3, kSdoUpload3},
+                   {kSdoUpload2, kSdoUpload2},
+                   {kSdoUpload1, kSdoUpload1}});
   }
-  w.mul(id, plain, "Command", {{plain_cs, plain_cs}});
-  w.mul(id, "AbortObject", "Command", {{kSdoAbort, kSdoAbort}});
-  w.mul(id, "AbortCode", "Command", {{kSdoAbort, kSdoAbort}});
+  w.multiplexed(id, plain, "Command", {{plain_cs, plain_cs}});
+  w.multiplexed(id, "AbortObject", "Command", {{kSdoAbort, kSdoAbort}});
+  w.multiplexed(id, "AbortCode", "Command", {{kSdoAbort, kSdoAbort}});
 
   for (const OdEntry& e : od_entries()) {
     const bool writable = e.access == Access::kRw || e.access == Access::kWo;
@@ -510,13 +472,12 @@ void write_sdo(Writer& w, int node, bool request) {
       lo = num(tmin / divisor);
       hi = num(tmax / divisor);
     }
-    w.signal(id, name, "m" + std::to_string(mux), 32, size, sgn, divisor, lo, hi, unit, rx);
-    w.mul(id, name, data_mux, {{mux, mux}});
-    w.comment(id, name,
-              std::string(hex(e.index, 4)) + ":" + std::to_string(e.sub) + " " +
-                  std::string(e.description));
-    if (e.type == DataType::kReal32)
-      w.valtypes.push_back("SIG_VALTYPE_ " + std::to_string(id) + " " + name + " : 1;");
+    signal(w, name, "m" + std::to_string(mux), 32, size, sgn, divisor, lo, hi, unit, rx);
+    w.multiplexed(id, name, data_mux, {{mux, mux}});
+    w.signal_comment(id, name,
+                     std::string(hex(e.index, 4)) + ":" + std::to_string(e.sub) + " " +
+                         std::string(e.description));
+    if (e.type == DataType::kReal32) w.float_signal(id, name);
   }
   w.line("");
 
@@ -544,44 +505,39 @@ void write_sdo(Writer& w, int node, bool request) {
   w.values(id, "AbortObject", all_object_values());
   w.values(id, "AbortCode", abort_values());
 
-  w.comments.push_back("CM_ BO_ " + std::to_string(id) + " \"" +
-                       (request
-                            ? std::string("SDO request (client to server), CiA 301 expedited")
-                            : std::string("SDO response (server to client), CiA 301 expedited")) +
-                       "\";");
-  w.comments.push_back("CM_ SG_ " + std::to_string(id) + " Command \"SDO command specifier\";");
-  w.comments.push_back("CM_ SG_ " + std::to_string(id) + " " + data_mux +
-                       " \"Object index | subindex << 16 of an expedited " +
-                       (request ? "download" : "upload") + "\";");
-  w.comments.push_back("CM_ SG_ " + std::to_string(id) + " " + plain + " \"Object index | " +
-                       "subindex << 16 of an " +
-                       (request ? "upload request" : "acknowledged download") + "\";");
-  w.comments.push_back("CM_ SG_ " + std::to_string(id) +
-                       " AbortObject \"Object index | subindex << 16 of the aborted transfer\";");
-  w.comments.push_back("CM_ SG_ " + std::to_string(id) + " AbortCode \"CiA 301 abort code\";");
+  w.message_comment(id, request ? "SDO request (client to server), CiA 301 expedited"
+                                : "SDO response (server to client), CiA 301 expedited");
+  w.signal_comment(id, "Command", "SDO command specifier");
+  w.signal_comment(id, data_mux,
+                   std::string("Object index | subindex << 16 of an expedited ") +
+                       (request ? "download" : "upload"));
+  w.signal_comment(id, plain,
+                   std::string("Object index | subindex << 16 of an ") +
+                       (request ? "upload request" : "acknowledged download"));
+  w.signal_comment(id, "AbortObject", "Object index | subindex << 16 of the aborted transfer");
+  w.signal_comment(id, "AbortCode", "CiA 301 abort code");
 }
 
 // A message with fixed (possibly simply multiplexed) signals; network-wide ones ignore `node`.
-void write_fixed(Writer& w, const DbcMessage& m, int node) {
+void write_fixed(DbcText& w, const DbcMessage& m, int node) {
   const std::uint32_t id = m.network ? m.base : m.base + static_cast<std::uint32_t>(node);
-  w.comments.push_back("CM_ BO_ " + std::to_string(id) + " \"" + quote(m.comment) + "\";");
-  w.line("BO_ " + std::to_string(id) + " " + std::string(m.name) + ": " + std::to_string(m.dlc) +
-         " " + (m.from_device ? "Inclino" : "Gateway"));
+  w.message_comment(id, m.comment);
+  w.message(id, m.name, m.dlc, m.from_device ? "Inclino" : "Gateway");
   for (const DbcSignal& s : m.signals) {
     const std::string mux = s.mux == kDbcMultiplexer ? std::string("M")
                             : s.mux >= 0             ? "m" + std::to_string(s.mux)
                                                      : std::string();
-    w.signal(id, std::string(s.name), mux, s.start_bit, s.size_bits, s.is_signed, s.divisor,
-             phys(s.raw_min, s.divisor), phys(s.raw_max, s.divisor), std::string(s.unit),
-             m.from_device ? "Gateway" : "Inclino");
-    w.comment(id, std::string(s.name), s.comment);
+    signal(w, std::string(s.name), mux, s.start_bit, s.size_bits, s.is_signed, s.divisor,
+           phys(s.raw_min, s.divisor), phys(s.raw_max, s.divisor), std::string(s.unit),
+           m.from_device ? "Gateway" : "Inclino");
+    w.signal_comment(id, std::string(s.name), s.comment);
     if (auto table = fixed_values(m.name, s.name); !table.empty())
       w.values(id, std::string(s.name), table);
   }
   w.line("");
   if (m.cycle_ms > 0)
-    w.attrs.push_back("BA_ \"GenMsgCycleTime\" BO_ " + std::to_string(id) + " " +
-                      std::to_string(m.cycle_ms) + ";");
+    w.attribute("BA_ \"GenMsgCycleTime\" BO_ " + std::to_string(id) + " " +
+                std::to_string(m.cycle_ms) + ";");
 }
 
 }  // namespace
@@ -609,62 +565,43 @@ std::string dbc_signal_name(std::string_view od_name) {
 }
 
 std::string dbc_text(int node) {
-  Writer w;
-  w.line("VERSION \"inclino node " + std::to_string(node) + "\"");
-  w.line("");
-  w.line("");
-  w.line("NS_ :");
-  for (const char* ns : {"NS_DESC_",     "CM_",
-                         "BA_DEF_",      "BA_",
-                         "VAL_",         "CAT_DEF_",
-                         "CAT_",         "FILTER",
-                         "BA_DEF_DEF_",  "EV_DATA_",
-                         "ENVVAR_DATA_", "SGTYPE_",
-                         "SGTYPE_VAL_",  "BA_DEF_SGTYPE_",
-                         "BA_SGTYPE_",   "SIG_TYPE_REF_",
-                         "VAL_TABLE_",   "SIG_GROUP_",
-                         "SIG_VALTYPE_", "SIGTYPE_VALTYPE_",
-                         "BO_TX_BU_",    "BA_DEF_REL_",
-                         "BA_REL_",      "BA_DEF_DEF_REL_",
-                         "BU_SG_REL_",   "BU_EV_REL_",
-                         "BU_BO_REL_",   "SG_MUL_VAL_"})
-    w.line(std::string("\t") + ns);
-  w.line("");
-  w.line("BS_:");
-  w.line("");
-  w.line("BU_: Inclino Gateway");
-  w.line("");
-  w.line("");
-
-  w.comments.push_back("CM_ \"inclino CAN inclinometer, node " + std::to_string(node) +
-                       ". Generated by inclino-gateway dbc --node " + std::to_string(node) +
-                       "; do not edit.\";");
-  w.comments.push_back("CM_ BU_ Inclino \"inclino inclinometer, node ID " + std::to_string(node) +
-                       "\";");
-  w.comments.push_back(
-      "CM_ BU_ Gateway \"inclino-gateway or another CANopen master: SDO client, NMT master, SYNC "
-      "producer, LSS master, monitor\";");
+  DbcText w("inclino node " + std::to_string(node), {"NS_DESC_",     "CM_",
+                                                     "BA_DEF_",      "BA_",
+                                                     "VAL_",         "CAT_DEF_",
+                                                     "CAT_",         "FILTER",
+                                                     "BA_DEF_DEF_",  "EV_DATA_",
+                                                     "ENVVAR_DATA_", "SGTYPE_",
+                                                     "SGTYPE_VAL_",  "BA_DEF_SGTYPE_",
+                                                     "BA_SGTYPE_",   "SIG_TYPE_REF_",
+                                                     "VAL_TABLE_",   "SIG_GROUP_",
+                                                     "SIG_VALTYPE_", "SIGTYPE_VALTYPE_",
+                                                     "BO_TX_BU_",    "BA_DEF_REL_",
+                                                     "BA_REL_",      "BA_DEF_DEF_REL_",
+                                                     "BU_SG_REL_",   "BU_EV_REL_",
+                                                     "BU_BO_REL_",   "SG_MUL_VAL_"});
+  w.comment("", "inclino CAN inclinometer, node " + std::to_string(node) +
+                    ". Generated by inclino-gateway dbc --node " + std::to_string(node) +
+                    "; do not edit.");
+  w.comment("BU_ Inclino", "inclino inclinometer, node ID " + std::to_string(node));
+  w.comment("BU_ Gateway",
+            "inclino-gateway or another CANopen master: SDO client, NMT master, SYNC producer, "
+            "LSS master, monitor");
 
   for (const DbcMessage& m : dbc_messages()) write_fixed(w, m, node);
   write_sdo(w, node, true);
   write_sdo(w, node, false);
   for (const DbcMessage& m : dbc_network_messages()) write_fixed(w, m, node);
 
-  w.line("");
-  for (const auto& c : w.comments) w.line(c);
-  w.line("BA_DEF_ BO_ \"GenMsgCycleTime\" INT 0 65535;");
-  w.line("BA_DEF_ \"BusType\" STRING ;");
-  w.line("BA_DEF_ \"DBName\" STRING ;");
-  w.line("BA_DEF_DEF_ \"GenMsgCycleTime\" 0;");
-  w.line("BA_DEF_DEF_ \"BusType\" \"CAN\";");
-  w.line("BA_DEF_DEF_ \"DBName\" \"\";");
-  w.line("BA_ \"BusType\" \"CAN\";");
-  w.line("BA_ \"DBName\" \"inclino\";");
-  for (const auto& a : w.attrs) w.line(a);
-  for (const auto& v : w.vals) w.line(v);
-  for (const auto& v : w.valtypes) w.line(v);
-  for (const auto& m : w.muls) w.line(m);
-  return w.out;
+  return std::move(w).finish({
+      "BA_DEF_ BO_ \"GenMsgCycleTime\" INT 0 65535;",
+      "BA_DEF_ \"BusType\" STRING ;",
+      "BA_DEF_ \"DBName\" STRING ;",
+      "BA_DEF_DEF_ \"GenMsgCycleTime\" 0;",
+      "BA_DEF_DEF_ \"BusType\" \"CAN\";",
+      "BA_DEF_DEF_ \"DBName\" \"\";",
+      "BA_ \"BusType\" \"CAN\";",
+      "BA_ \"DBName\" \"inclino\";",
+  });
 }
 
 }  // namespace inclino::protocol

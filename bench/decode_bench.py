@@ -27,16 +27,9 @@ import time
 
 root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(root, "bench"))
+sys.path.insert(0, os.path.join(root, "tests"))
 from bench_rows import row  # noqa: E402
-
-
-def crc8(data):
-    crc = 0xFF
-    for b in data:
-        crc ^= b
-        for _ in range(8):
-            crc = ((crc << 1) ^ 0x1D) & 0xFF if crc & 0x80 else (crc << 1) & 0xFF
-    return crc ^ 0xFF
+from e2e_crc import e2e_crc  # noqa: E402
 
 
 def i16(v):
@@ -44,7 +37,7 @@ def i16(v):
 
 
 def protected(cob_id, d7):
-    return d7 + [crc8([cob_id & 0xFF, (cob_id >> 8) & 0xFF] + d7)]
+    return d7 + [e2e_crc(cob_id, d7)]
 
 
 def write_log(path, frames):
@@ -62,17 +55,20 @@ def write_log(path, frames):
                    + "".join(hexes[b] for b in data) + "\n")
         n += 1
 
+    def emit_protected(cob, b0_4):
+        """A Tilt or Alarm frame: bytes 0-4, the stream's next alive counter, its CRC."""
+        c = counters.get(cob, 0)
+        counters[cob] = (c + 1) % 15
+        emit(cob, protected(cob, b0_4 + [c, 0]))
+
     with open(path, "w") as f:
         while n < frames:
             for node in range(1, 5):
                 if n >= frames:
                     break
-                cob = 0x180 + node
-                c = counters.get(cob, 0)
-                counters[cob] = (c + 1) % 15
                 pitch = (rnd * 7 + node * 100) % 36001 - 18000
                 roll = (rnd * 3 - node * 50) % 36001 - 18000
-                emit(cob, protected(cob, i16(pitch) + i16(roll) + [0x01, c, 0]))
+                emit_protected(0x180 + node, i16(pitch) + i16(roll) + [0x01])
             for sa in (0x80, 0x81):
                 if n >= frames:
                     break
@@ -90,10 +86,7 @@ def write_log(path, frames):
                 for node in range(1, 5):
                     if n >= frames:
                         break
-                    cob = 0x480 + node
-                    c = counters.get(cob, 0)
-                    counters[cob] = (c + 1) % 15
-                    emit(cob, protected(cob, i16(1500) + i16(-50) + [rnd // 25 % 4, c, 0]))
+                    emit_protected(0x480 + node, i16(1500) + i16(-50) + [rnd // 25 % 4])
             rnd += 1
             t_us += 10_000
             if len(out) >= 100_000:

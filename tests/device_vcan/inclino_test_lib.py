@@ -18,6 +18,7 @@ import random
 import signal
 import struct
 import subprocess
+import sys
 import tempfile
 import time
 import zlib
@@ -25,23 +26,16 @@ import zlib
 import can
 import canmatrix.formats
 
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from e2e_crc import e2e_crc  # noqa: E402
+
 SRC = os.environ["INCLINO_SOURCE_DIR"]
 BIN = os.environ["INCLINO_BIN_DIR"]
 DEVICE = os.path.join(BIN, "inclino-device")
 
 
-def crc8_j1850(data):
-    """CRC-8/SAE-J1850: poly 0x1D, init 0xFF, xorout 0xFF, no reflection."""
-    crc = 0xFF
-    for b in data:
-        crc ^= b
-        for _ in range(8):
-            crc = ((crc << 1) ^ 0x1D) & 0xFF if crc & 0x80 else (crc << 1) & 0xFF
-    return crc ^ 0xFF
-
-
 def e2e_crc_ok(can_id, data):
-    return crc8_j1850(bytes([can_id & 0xFF, (can_id >> 8) & 0xFF]) + bytes(data[:7])) == data[7]
+    return e2e_crc(can_id, data[:7]) == data[7]
 
 
 class SdoAbort(Exception):

@@ -11,21 +11,13 @@ Run: python3 tests/fuzz/make_corpus.py   (rewrites only the seed-* files)
 import json
 import pathlib
 import struct
+import sys
 import zlib
 
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
+from e2e_crc import e2e_crc  # noqa: E402
+
 ROOT = pathlib.Path(__file__).resolve().parent / "corpus"
-
-
-def crc8_j1850(data):
-    crc = 0xFF
-    for b in data:
-        crc ^= b
-        for _ in range(8):
-            crc = ((crc << 1) ^ 0x1D) & 0xFF if crc & 0x80 else (crc << 1) & 0xFF
-    return crc ^ 0xFF
-
-
-assert crc8_j1850(b"123456789") == 0x4B
 
 
 def frame(can_id, data=b"", dlc=None, ext=False, rtr=False):
@@ -40,7 +32,7 @@ def frame(can_id, data=b"", dlc=None, ext=False, rtr=False):
 def protected(can_id, b0_4, counter):
     """A Tilt/Alarm payload: bytes 0-4, counter, reserved 0, CRC over id lo, id hi, bytes 0-6."""
     body = bytes(b0_4) + bytes([counter, 0])
-    return body + bytes([crc8_j1850(bytes([can_id & 0xFF, (can_id >> 8) & 0xFF]) + body)])
+    return body + bytes([e2e_crc(can_id, body)])
 
 
 def le16(v):

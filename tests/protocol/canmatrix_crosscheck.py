@@ -16,16 +16,19 @@ here), so a 0-byte SYNC is decoded as truncated, keeping the signals wholly insi
 bytes (none), which is what cantools' decode_message(..., allow_truncated=True) does.
 Exit status 0 when everything matches; the mismatches are printed otherwise.
 """
-import contextlib
-import io
 import json
-import logging
+import pathlib
 import struct
 import subprocess
 import sys
 from decimal import Decimal
 
-import canmatrix.formats
+import canmatrix
+
+from dbc_load import load_dbc  # tests/protocol/dbc_load.py
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
+from e2e_crc import crc8_j1850, e2e_crc  # noqa: E402
 
 NODE = 1
 failures = []
@@ -46,39 +49,6 @@ def fail(text):
     failures.append(text)
     if len(failures) <= 40:
         print("FAIL:", text)
-
-
-def crc8_sae_j1850(data):
-    """CRC-8/SAE-J1850 written from its definition (poly 0x1D, init 0xFF, xorout 0xFF)."""
-    crc = 0xFF
-    for byte in data:
-        crc ^= byte
-        for _ in range(8):
-            crc = ((crc << 1) ^ 0x1D) & 0xFF if crc & 0x80 else (crc << 1) & 0xFF
-    return crc ^ 0xFF
-
-
-def load_dbc(path):
-    """Loads the DBC; every log record of WARNING or above and any printed text is a failure."""
-    records = []
-
-    class Collect(logging.Handler):
-        def emit(self, record):
-            records.append(record)
-
-    handler = Collect(level=logging.WARNING)
-    logging.getLogger().addHandler(handler)
-    out = io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
-        dbs = canmatrix.formats.loadp(path)
-    logging.getLogger().removeHandler(handler)
-    for r in records:
-        fail("canmatrix %s: %s" % (r.levelname, r.getMessage()))
-    if out.getvalue().strip():
-        fail("canmatrix printed while loading: %r" % out.getvalue()[:500])
-    if len(dbs) != 1:
-        fail("expected one database, got %d" % len(dbs))
-    return list(dbs.values())[0]
 
 
 def check_structure(db):
@@ -238,7 +208,7 @@ def protect(frame, phys):
     phys = dict(phys, CRC=0)
     data = encode(frame, phys)
     ident = frame.arbitration_id.id
-    phys["CRC"] = crc8_sae_j1850(bytes([ident & 0xFF, ident >> 8]) + data[:7])
+    phys["CRC"] = e2e_crc(ident, data[:7])
     return encode(frame, phys), phys
 
 
@@ -359,9 +329,9 @@ def main():
         print(__doc__)
         return 2
     dbc, tool = sys.argv[1], sys.argv[2]
-    if crc8_sae_j1850(b"123456789") != 0x4B:
+    if crc8_j1850(b"123456789") != 0x4B:
         fail("Python CRC-8 check value")
-    db = load_dbc(dbc)
+    db = load_dbc(dbc, fail)
     check_structure(db)
     n1 = cpp_to_canmatrix(db, tool)
     n2 = canmatrix_to_cpp(db, tool)

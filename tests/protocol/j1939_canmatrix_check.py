@@ -12,15 +12,13 @@ Usage: j1939_canmatrix_check.py DBC J1939_TOOL
    for the not-available, error and status fields.
 Exit status 0 when everything matches; the mismatches are printed otherwise.
 """
-import contextlib
-import io
 import json
-import logging
 import subprocess
 import sys
 
 import canmatrix
-import canmatrix.formats
+
+from dbc_load import load_dbc  # tests/protocol/dbc_load.py
 
 SA = 128
 TOOL_SA = 249
@@ -64,28 +62,6 @@ TWO_BIT = {"Compensation": {0: "Off", 1: "On", 2: "Error", 3: "Not available"},
            "FigureOfMerit": {0: "Fully functional", 1: "Degraded", 2: "Error",
                              3: "Not available"},
            "Compensated": {0: "Off", 1: "On", 2: "Error", 3: "Not available"}}
-
-
-def load_dbc(path):
-    records = []
-
-    class Collect(logging.Handler):
-        def emit(self, record):
-            records.append(record)
-
-    handler = Collect(level=logging.WARNING)
-    logging.getLogger().addHandler(handler)
-    out = io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
-        dbs = canmatrix.formats.loadp(path)
-    logging.getLogger().removeHandler(handler)
-    for r in records:
-        fail("canmatrix %s: %s" % (r.levelname, r.getMessage()))
-    if out.getvalue().strip():
-        fail("canmatrix printed while loading: %r" % out.getvalue()[:500])
-    if len(dbs) != 1:
-        fail("expected one database, got %d" % len(dbs))
-    return list(dbs.values())[0]
 
 
 def check_structure(db):
@@ -163,7 +139,7 @@ def check_samples(db, tool):
 
 
 def main():
-    db = load_dbc(sys.argv[1])
+    db = load_dbc(sys.argv[1], fail)
     check_structure(db)
     check_samples(db, sys.argv[2])
     print("%d failures" % len(failures))

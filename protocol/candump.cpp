@@ -1,17 +1,68 @@
 #include "protocol/candump.hpp"
 
-#include <charconv>
 #include <cstdio>
+#include <cstring>
+
+#include "protocol/hex.hpp"
 
 namespace inclino::protocol {
 
 namespace {
 
-int hex_value(char c) {
-  if (c >= '0' && c <= '9') return c - '0';
-  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-  return -1;
+constexpr std::int64_t kMaxSeconds = 9'000'000'000'000;  // < INT64_MAX / 1e6
+
+// Parses "(SECS.USECS) IFACE ID#" and the data (at most 8 bytes) or the remote frame's 'R' from
+// p on, never past `end`, as parse_candump describes; in a buffer of lines (Line) the interface
+// stops at a newline too. The end of what it parsed (after the data, or after the 'R'), or
+// nullptr. Everything after is the caller's to check.
+template <bool Line>
+const char* parse_fields(const char* p, const char* const end, std::int64_t& time_us,
+                         std::string_view& iface, CanFrame& f) {
+  if (end - p < 16 || *p++ != '(') return nullptr;
+  std::int64_t secs = 0;
+  const char* const secs_begin = p;
+  while (p < end && *p >= '0' && *p <= '9') {
+    secs = secs * 10 + (*p++ - '0');
+    if (secs > kMaxSeconds) return nullptr;  // also before an int64 could overflow
+  }
+  if (p == secs_begin || end - p < 8 || *p++ != '.') return nullptr;
+  std::int64_t usecs = 0;
+  for (int i = 0; i < 6; ++i, ++p) {
+    if (*p < '0' || *p > '9') return nullptr;
+    usecs = usecs * 10 + (*p - '0');
+  }
+  if (*p++ != ')' || p == end || *p++ != ' ') return nullptr;
+  const char* const iface_begin = p;
+  while (p < end && *p != ' ' && (!Line || *p != '\n')) ++p;
+  if (p == iface_begin || p == end || *p != ' ') return nullptr;
+  iface = std::string_view(iface_begin, static_cast<std::size_t>(p - iface_begin));
+  ++p;
+  std::uint32_t id = 0;
+  const char* const id_begin = p;
+  for (int v; p < end && (v = hex_digit_value(*p)) >= 0; ++p)
+    id = (id << 4) | static_cast<std::uint32_t>(v);
+  const auto id_digits = p - id_begin;
+  if (p == end || *p++ != '#' || (id_digits != 3 && id_digits != 8)) return nullptr;
+  const bool extended = id_digits == 8;
+  if (id > (extended ? 0x1FFFFFFFu : 0x7FFu)) return nullptr;
+  f.id = id;
+  f.extended = extended;
+  f.data = {};
+  time_us = secs * 1000000 + usecs;
+  if (p < end && (*p == 'R' || *p == 'r')) {
+    f.rtr = true;
+    f.dlc = 0;
+    return p + 1;
+  }
+  f.rtr = false;
+  std::uint8_t dlc = 0;
+  for (; dlc < 8 && end - p >= 2; ++dlc, p += 2) {
+    const int hi = hex_digit_value(p[0]), lo = hex_digit_value(p[1]);
+    if ((hi | lo) < 0) break;
+    f.data[dlc] = static_cast<std::uint8_t>((hi << 4) | lo);
+  }
+  f.dlc = dlc;
+  return p;
 }
 
 }  // namespace
@@ -53,61 +104,21 @@ std::optional<CandumpView> parse_candump_view(std::string_view text) {
   while (!text.empty() && (text.back() == '\n' || text.back() == '\r' || text.back() == ' '))
     text.remove_suffix(1);
   CandumpView line;
-  if (text.size() < 4 || text.front() != '(') return std::nullopt;
-  const auto close = text.find(')');
-  const auto dot = text.find('.');
-  if (close == std::string_view::npos || dot == std::string_view::npos || dot > close)
-    return std::nullopt;
-  long long secs = 0;
-  long long frac = 0;
-  const auto sec_text = text.substr(1, dot - 1);
-  const auto frac_text = text.substr(dot + 1, close - dot - 1);
-  if (frac_text.size() != 6 || sec_text.empty()) return std::nullopt;
-  // Digits only (no sign: candump never writes a negative time), every character used, and
-  // seconds small enough that the microseconds fit an int64 (found by fuzz_candump: "-1.5"
-  // printed back as "0.-500000", and 8.9e15 s overflowing).
-  auto digits = [](std::string_view t, long long& v) {
-    if (t.empty() || t.front() < '0' || t.front() > '9') return false;
-    const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
-    return r.ec == std::errc{} && r.ptr == t.data() + t.size();
-  };
-  constexpr long long kMaxSeconds = 9'000'000'000'000;  // < INT64_MAX / 1e6
-  if (!digits(sec_text, secs) || !digits(frac_text, frac) || secs > kMaxSeconds)
-    return std::nullopt;
-  line.time_us = secs * 1000000 + frac;
-  auto rest = text.substr(close + 1);
-  if (rest.empty() || rest.front() != ' ') return std::nullopt;
-  rest.remove_prefix(1);
-  const auto space = rest.find(' ');
-  if (space == std::string_view::npos || space == 0) return std::nullopt;
-  line.iface = rest.substr(0, space);
-  rest = rest.substr(space + 1);
-  const auto hash = rest.find('#');
-  if (hash != 3 && hash != 8) return std::nullopt;
-  std::uint32_t id = 0;
-  for (std::size_t i = 0; i < hash; ++i) {
-    const int v = hex_value(rest[i]);
-    if (v < 0) return std::nullopt;
-    id = (id << 4) | static_cast<std::uint32_t>(v);
-  }
-  line.frame.extended = hash == 8;
-  if ((line.frame.extended && id > 0x1FFFFFFFu) || (!line.frame.extended && id > 0x7FFu))
-    return std::nullopt;
-  line.frame.id = id;
-  auto data = rest.substr(hash + 1);
-  if (!data.empty() && (data.front() == 'R' || data.front() == 'r')) {
-    line.frame.rtr = true;
-    return line;
-  }
-  if (data.size() % 2 != 0 || data.size() > 16) return std::nullopt;
-  line.frame.dlc = static_cast<std::uint8_t>(data.size() / 2);
-  for (std::size_t i = 0; i < line.frame.dlc; ++i) {
-    const int hi = hex_value(data[2 * i]);
-    const int lo = hex_value(data[2 * i + 1]);
-    if (hi < 0 || lo < 0) return std::nullopt;
-    line.frame.data[i] = static_cast<std::uint8_t>((hi << 4) | lo);
-  }
+  const char* const end = text.data() + text.size();
+  const char* const q = parse_fields<false>(text.data(), end, line.time_us, line.iface, line.frame);
+  // A remote frame's line may go on after the 'R'; a data frame's ends with its data.
+  if (q == nullptr || (!line.frame.rtr && q != end)) return std::nullopt;
   return line;
+}
+
+const char* parse_candump_line(const char* p, const char* end, std::int64_t& time_us,
+                               std::string_view& iface, CanFrame& frame) {
+  const char* q = parse_fields<true>(p, end, time_us, iface, frame);
+  if (q == nullptr) return nullptr;
+  if (frame.rtr)
+    return static_cast<const char*>(std::memchr(q, '\n', static_cast<std::size_t>(end - q)));
+  while (q < end && (*q == '\r' || *q == ' ')) ++q;
+  return q < end && *q == '\n' ? q : nullptr;
 }
 
 }  // namespace inclino::protocol

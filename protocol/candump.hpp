@@ -29,9 +29,22 @@ struct CandumpView {
   CanFrame frame;
 };
 
-// Parses one log line; nullopt when it is not a well-formed classic CAN log line.
+// Parses one log line; nullopt when it is not a well-formed classic CAN log line. The grammar,
+// after trailing '\n', '\r' and ' ' are dropped:
+//   "(" SECS "." USECS ") " IFACE " " ID "#" (DATA | ("R" | "r") ANY)
+// SECS one or more decimal digits worth at most 9,000,000,000,000 (so that the microseconds fit
+// an int64), USECS six decimal digits, IFACE one or more characters other than ' ', ID three
+// (11-bit, at most 7FF) or eight (29-bit, at most 1FFFFFFF) hex digits, DATA 0..8 bytes of two
+// hex digits each.
 std::optional<CandumpLine> parse_candump(std::string_view text);
 // Parses one log line as parse_candump does, without copying the interface name.
 std::optional<CandumpView> parse_candump_view(std::string_view text);
+// Parses the line at p in a buffer ending at `end` as parse_candump_view parses it without its
+// newline, into the three outputs (`iface` a view into the buffer): the address of the line's
+// newline, or nullptr when the line is not well-formed or no newline follows it before `end`.
+// No pass looks for the newline first (for remote frames aside). The outputs are unspecified on
+// nullptr.
+const char* parse_candump_line(const char* p, const char* end, std::int64_t& time_us,
+                               std::string_view& iface, CanFrame& frame);
 
 }  // namespace inclino::protocol

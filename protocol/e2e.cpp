@@ -50,21 +50,15 @@ E2eVerdict E2eChecker::check(const CanFrame& frame, std::int64_t now_us) {
   if (e2e_crc(frame.id, std::span<const std::uint8_t, 7>(frame.data.data(), 7)) != frame.data[7])
     return {E2eStatus::kCrcError, 0};
 
-  auto it = streams_.find(frame.id);
-  if (it == streams_.end()) {
-    streams_[frame.id] = Stream{counter, now_us};
-    return {E2eStatus::kOk, 0};
-  }
+  const auto [it, first] = streams_.try_emplace(frame.id);
   Stream& s = it->second;
-  if (timeout_us_ > 0 && now_us - s.last_good_us > timeout_us_) {
-    s = Stream{counter, now_us};
+  if (!first && timeout_us_ > 0 && now_us - s.last_good_us > timeout_us_) {
+    s = Stream{CounterStream{true, counter}, now_us};
     return {E2eStatus::kTimedOut, 0};
   }
-  const int delta = (counter - s.counter + kCounterModulo) % kCounterModulo;
-  if (delta == 0) return {E2eStatus::kRepeated, 0};  // state (and time) unchanged
-  s = Stream{counter, now_us};
-  if (delta == 1) return {E2eStatus::kOk, 0};
-  return {E2eStatus::kLost, static_cast<std::uint8_t>(delta - 1)};
+  const E2eVerdict verdict = advance_counter(s.counter, counter, kCounterModulo);
+  if (verdict.status != E2eStatus::kRepeated) s.last_good_us = now_us;  // a repeat: unchanged
+  return verdict;
 }
 
 bool E2eChecker::timed_out(std::uint32_t can_id, std::int64_t now_us) const {

@@ -58,11 +58,33 @@ enum class E2eStatus : std::uint8_t {
 // A checker's verdict on one frame.
 struct E2eVerdict {
   E2eStatus status = E2eStatus::kOk;
-  std::uint8_t lost = 0;  // frames missing before this one (kLost only), 1..13
+  std::uint8_t lost = 0;  // frames missing before this one (kLost only), 1..modulo - 2
   // Only kOk frames carry data a receiver may use (SPEC §4: reject repeats and jumps).
   bool usable() const { return status == E2eStatus::kOk; }
   friend bool operator==(const E2eVerdict&, const E2eVerdict&) = default;
 };
+
+// One stream's alive counter: the counter of its last accepted frame, once it has one.
+struct CounterStream {
+  bool seen = false;
+  std::uint8_t counter = 0;
+};
+
+// Classifies the counter c (0..modulo - 1) of a stream's next frame, one whose CRC was good, and
+// updates the stream: kOk for its first frame or c = last + 1 (mod modulo); kRepeated for
+// c = last (the stream unchanged); otherwise kLost with lost = (c - last - 1) mod modulo, and the
+// stream resyncs on c. The one counter check of E2eChecker and of the log decoder.
+constexpr E2eVerdict advance_counter(CounterStream& stream, std::uint8_t counter, int modulo) {
+  if (!stream.seen) {
+    stream = CounterStream{true, counter};
+    return {E2eStatus::kOk, 0};
+  }
+  const int delta = (counter - stream.counter + modulo) % modulo;
+  if (delta == 0) return {E2eStatus::kRepeated, 0};
+  stream.counter = counter;
+  if (delta == 1) return {E2eStatus::kOk, 0};
+  return {E2eStatus::kLost, static_cast<std::uint8_t>(delta - 1)};
+}
 
 // Receiver-side checker: per CAN ID (so per node and per protected frame) it tracks the last
 // counter and the time of the last good frame. Time is passed in, in microseconds.
@@ -80,7 +102,7 @@ class E2eChecker {
 
  private:
   struct Stream {
-    std::uint8_t counter = 0;
+    CounterStream counter;
     std::int64_t last_good_us = 0;
   };
   std::int64_t timeout_us_;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "protocol/hex.hpp"
 #include "protocol/scaling.hpp"
 
 namespace inclino::protocol::j1939 {
@@ -189,15 +190,8 @@ std::optional<Name> parse_name_hex(std::string_view text) {
   if (text.size() != 16) return std::nullopt;
   std::uint64_t v = 0;
   for (const char c : text) {
-    int digit;
-    if (c >= '0' && c <= '9')
-      digit = c - '0';
-    else if (c >= 'a' && c <= 'f')
-      digit = c - 'a' + 10;
-    else if (c >= 'A' && c <= 'F')
-      digit = c - 'A' + 10;
-    else
-      return std::nullopt;
+    const int digit = hex_digit_value(c);
+    if (digit < 0) return std::nullopt;
     v = (v << 4) | static_cast<std::uint64_t>(digit);
   }
   return decode_name(v);

@@ -7,7 +7,7 @@
 #include <cstring>
 #include <span>
 
-#include "protocol/e2e.hpp"
+#include "protocol/candump.hpp"
 
 namespace inclino::gateway {
 
@@ -34,32 +34,12 @@ const char* to_string(FrameKind kind) {
   return "?";
 }
 
-const char* to_string(E2e verdict) {
-  switch (verdict) {
-    case E2e::kNone:
-      return "";
-    case E2e::kOk:
-      return "ok";
-    case E2e::kCrc:
-      return "crc";
-    case E2e::kLost:
-      return "lost";
-    case E2e::kRepeated:
-      return "repeated";
-    case E2e::kMalformed:
-      return "malformed";
-  }
-  return "?";
-}
-
-E2e LogDecoder::check(Stream& s, const P::CanFrame& f, std::optional<P::Error> decoded,
-                      int& lost) const {
-  lost = 0;
-  if (f.dlc != 8 || f.rtr) return E2e::kMalformed;
+P::E2eVerdict LogDecoder::check(Stream& s, const P::CanFrame& f, std::optional<P::Error> decoded) {
+  if (f.dlc != 8 || f.rtr) return {P::E2eStatus::kMalformed, 0};
   const bool raw = f.id >= P::kRawBase && f.id < P::kRawBase + 0x80;
   const int modulo = raw ? 256 : P::kCounterModulo;
   const std::uint8_t counter = raw ? f.data[6] : f.data[5];
-  if (counter >= modulo) return E2e::kMalformed;
+  if (counter >= modulo) return {P::E2eStatus::kMalformed, 0};
   // The decoders check the CRC: a decoded frame had a good one, kCrcMismatch a bad one. Only for
   // the errors found before the CRC (reserved byte 6 set) is it computed here.
   const bool crc_ok =
@@ -67,18 +47,8 @@ E2e LogDecoder::check(Stream& s, const P::CanFrame& f, std::optional<P::Error> d
       : *decoded == P::Error::kCrcMismatch
           ? false
           : P::e2e_crc(f.id, std::span<const std::uint8_t, 7>(f.data.data(), 7)) == f.data[7];
-  if (!crc_ok) return E2e::kCrc;
-  if (!s.seen) {
-    s.seen = true;
-    s.counter = counter;
-    return E2e::kOk;
-  }
-  const int delta = (counter - s.counter + modulo) % modulo;
-  if (delta == 0) return E2e::kRepeated;
-  s.counter = counter;
-  if (delta == 1) return E2e::kOk;
-  lost = delta - 1;
-  return E2e::kLost;
+  if (!crc_ok) return {P::E2eStatus::kCrcError, 0};
+  return P::advance_counter(s.counter, counter, modulo);
 }
 
 bool LogDecoder::decode(const P::CanFrame& f, Decoded& out) {
@@ -123,7 +93,7 @@ bool LogDecoder::decode(const P::CanFrame& f, Decoded& out) {
   out.kind = kind;
   out.address = address;
   out.lost = 0;
-  out.e2e = E2e::kNone;
+  out.e2e.reset();
   s.stats.frames++;
   // The signals first (the decoders check DLC, ID, CRC, counter, ranges, reserved bits).
   std::optional<P::Error> error;
@@ -175,28 +145,30 @@ bool LogDecoder::decode(const P::CanFrame& f, Decoded& out) {
   out.valid = !error;
   out.error = error;
   if (kind == FrameKind::kTilt || kind == FrameKind::kRaw || kind == FrameKind::kAlarm) {
-    out.e2e = check(s, f, error, out.lost);
-    switch (out.e2e) {
-      case E2e::kOk:
+    const P::E2eVerdict verdict = check(s, f, error);
+    out.e2e = verdict.status;
+    out.lost = verdict.lost;
+    switch (verdict.status) {
+      case P::E2eStatus::kOk:
         s.stats.ok++;
         break;
-      case E2e::kCrc:
+      case P::E2eStatus::kCrcError:
         s.stats.crc++;
         break;
-      case E2e::kLost:
+      case P::E2eStatus::kLost:
         s.stats.gaps++;
-        s.stats.lost_frames += static_cast<std::uint64_t>(out.lost);
+        s.stats.lost_frames += verdict.lost;
         break;
-      case E2e::kRepeated:
+      case P::E2eStatus::kRepeated:
         s.stats.repeated++;
         break;
-      case E2e::kMalformed:
-      case E2e::kNone:
+      case P::E2eStatus::kMalformed:
+      case P::E2eStatus::kTimedOut:  // not given: a log has no timeout
         s.stats.malformed++;
         break;
     }
     // A corrupted or malformed frame: its verdict says it all, no values, no decoder error.
-    if (out.e2e == E2e::kCrc || out.e2e == E2e::kMalformed) {
+    if (verdict.status == P::E2eStatus::kCrcError || verdict.status == P::E2eStatus::kMalformed) {
       out.valid = false;
       out.error.reset();
       return true;
@@ -206,83 +178,15 @@ bool LogDecoder::decode(const P::CanFrame& f, Decoded& out) {
   return true;
 }
 
-namespace {
-
-// Hex digit values; -1 for every other character.
-constexpr std::array<std::int8_t, 256> make_hex_table() {
-  std::array<std::int8_t, 256> t{};
-  for (auto& v : t) v = -1;
-  for (int c = '0'; c <= '9'; ++c)
-    t[static_cast<std::size_t>(c)] = static_cast<std::int8_t>(c - '0');
-  for (int c = 'A'; c <= 'F'; ++c)
-    t[static_cast<std::size_t>(c)] = static_cast<std::int8_t>(c - 'A' + 10);
-  for (int c = 'a'; c <= 'f'; ++c)
-    t[static_cast<std::size_t>(c)] = static_cast<std::int8_t>(c - 'a' + 10);
-  return t;
-}
-constexpr auto kHexValue = make_hex_table();
-
-int hex_at(const char* p) {
-  return kHexValue[static_cast<unsigned char>(*p)];
-}
-
-}  // namespace
-
-namespace {
-
-// Parses "(SECS.USECS) IFACE ID#HEX" from p on as parse_candump_fast describes, up to the end of
-// the data (at most 8 bytes) and never past `end` or a newline; the end of what it parsed, or
-// nullptr.
-const char* parse_candump_prefix(const char* p, const char* const end, LogLine& out) {
-  if (end - p < 16 || *p++ != '(') return nullptr;
-  std::int64_t secs = 0;
-  const char* const secs_begin = p;
-  while (p < end && *p >= '0' && *p <= '9') secs = secs * 10 + (*p++ - '0');
-  if (p == secs_begin || p - secs_begin > 12 || end - p < 8 || *p++ != '.') return nullptr;
-  std::int64_t usecs = 0;
-  for (int i = 0; i < 6; ++i, ++p) {
-    if (*p < '0' || *p > '9') return nullptr;
-    usecs = usecs * 10 + (*p - '0');
-  }
-  if (*p++ != ')' || p == end || *p++ != ' ') return nullptr;
-  const char* const iface = p;
-  while (p < end && *p != ' ' && *p != '\n') ++p;
-  if (p == iface || p == end || *p != ' ') return nullptr;
-  out.stamp.iface = std::string_view(iface, static_cast<std::size_t>(p - iface));
-  ++p;
-  std::uint32_t id = 0;
-  const char* const id_begin = p;
-  for (int v; p < end && (v = hex_at(p)) >= 0; ++p) id = (id << 4) | static_cast<std::uint32_t>(v);
-  const auto id_digits = p - id_begin;
-  if (p == end || *p++ != '#' || (id_digits != 3 && id_digits != 8)) return nullptr;
-  const bool extended = id_digits == 8;
-  if (id > (extended ? 0x1FFFFFFFu : 0x7FFu)) return nullptr;
-  P::CanFrame& f = out.frame;
-  f.id = id;
-  f.extended = extended;
-  f.rtr = false;
-  f.data = {};
-  std::uint8_t dlc = 0;
-  for (; dlc < 8 && end - p >= 2; ++dlc, p += 2) {
-    const int hi = hex_at(p), lo = hex_at(p + 1);
-    if ((hi | lo) < 0) break;
-    f.data[dlc] = static_cast<std::uint8_t>((hi << 4) | lo);
-  }
-  f.dlc = dlc;
-  out.stamp.time_us = secs * 1000000 + usecs;
-  return p;
-}
-
-}  // namespace
-
 bool parse_candump_fast(std::string_view text, LogLine& out) {
-  const char* const end = text.data() + text.size();
-  return parse_candump_prefix(text.data(), end, out) == end;
+  const auto line = P::parse_candump_view(text);
+  if (!line) return false;
+  out = LogLine{{line->time_us, line->iface}, line->frame};
+  return true;
 }
 
 const char* parse_candump_fast_line(const char* p, const char* end, LogLine& out) {
-  const char* const q = parse_candump_prefix(p, end, out);
-  return q != nullptr && q < end && *q == '\n' ? q : nullptr;
+  return P::parse_candump_line(p, end, out.stamp.time_us, out.stamp.iface, out.frame);
 }
 
 namespace {
@@ -622,14 +526,14 @@ constexpr std::array<std::string_view, kFrameKinds> kKindNames = {"Tilt", "Accel
 constexpr std::array<std::string_view, kFrameKinds> kKindJson = {
     R"(,"frame":"Tilt")", R"(,"frame":"Accel")", R"(,"frame":"Raw")", R"(,"frame":"Alarm")",
     R"(,"frame":"SSI2")", R"(,"frame":"SSI")",   R"(,"frame":"DM1")"};
-constexpr std::array<std::string_view, 6> kE2eNames = {"",     "ok",       "crc",
-                                                       "lost", "repeated", "malformed"};
-constexpr std::array<std::string_view, 6> kE2eJson = {"",
-                                                      R"(,"e2e":"ok")",
-                                                      R"(,"e2e":"crc")",
-                                                      R"(,"e2e":"lost")",
-                                                      R"(,"e2e":"repeated")",
-                                                      R"(,"e2e":"malformed")"};
+// Indexed by protocol::E2eStatus: kOk, kRepeated, kLost, kCrcError, kMalformed (kTimedOut none).
+constexpr std::array<std::string_view, 6> kE2eNames = {"ok",  "repeated",  "lost",
+                                                       "crc", "malformed", ""};
+constexpr std::array<std::string_view, 6> kE2eJson = {
+    R"(,"e2e":"ok")",  R"(,"e2e":"repeated")",  R"(,"e2e":"lost")",
+    R"(,"e2e":"crc")", R"(,"e2e":"malformed")", ""};
+static_assert(static_cast<int>(P::E2eStatus::kCrcError) == 3 &&
+              static_cast<int>(P::E2eStatus::kTimedOut) == 5);
 
 // True when `text` needs no escape in JSON, nor quotes in CSV (the usual interface name).
 bool plain(std::string_view text) {
@@ -710,8 +614,8 @@ char* write_json(char* p, const LogStamp& stamp, const Decoded& d) {
   else
     w.integer(Key("node"), d.address);
   c.put(kKindJson[static_cast<std::size_t>(d.kind)]);
-  c.put(kE2eJson[static_cast<std::size_t>(d.e2e)]);
-  if (d.e2e == E2e::kLost) w.integer(Key("lost"), d.lost);
+  if (d.e2e) c.put(kE2eJson[static_cast<std::size_t>(*d.e2e)]);
+  if (d.e2e == P::E2eStatus::kLost) w.integer(Key("lost"), d.lost);
   if (d.error) {
     c.put(std::string_view(",\"error\":\""));
     c.put(std::string_view(P::to_string(*d.error)));
@@ -742,9 +646,9 @@ char* write_csv(char* p, const LogStamp& stamp, const Decoded& d) {
   c.put(',');
   c.put(kKindNames[static_cast<std::size_t>(d.kind)]);
   c.put(',');
-  c.put(kE2eNames[static_cast<std::size_t>(d.e2e)]);
+  if (d.e2e) c.put(kE2eNames[static_cast<std::size_t>(*d.e2e)]);
   c.put(',');
-  if (d.e2e == E2e::kLost) c.integer(d.lost);
+  if (d.e2e == P::E2eStatus::kLost) c.integer(d.lost);
   c.put(',');
   if (d.error) put_escaped(c, P::to_string(*d.error), false);
   c.put(',');

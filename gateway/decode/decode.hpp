@@ -23,6 +23,7 @@
 
 #include "protocol/bus_load.hpp"
 #include "protocol/can_frame.hpp"
+#include "protocol/e2e.hpp"
 #include "protocol/error.hpp"
 #include "protocol/frames.hpp"
 #include "protocol/j1939.hpp"
@@ -39,16 +40,13 @@ constexpr bool is_j1939(FrameKind kind) {
   return kind >= FrameKind::kSsi2;
 }
 
-// The E2E verdict of one frame; kNone for the frames without protection (Accel, J1939).
-enum class E2e : std::uint8_t { kNone, kOk, kCrc, kLost, kRepeated, kMalformed };
-// "ok", "crc", "lost", "repeated", "malformed" ("" for kNone).
-const char* to_string(E2e verdict);
-
 // One decoded frame. Only the member of `kind` is meaningful, and only when `valid`.
 struct Decoded {
   FrameKind kind = FrameKind::kTilt;
   int address = 0;  // CANopen node 1..127, or J1939 source address 0..255
-  E2e e2e = E2e::kNone;
+  // The E2E verdict (protocol/e2e.hpp, never kTimedOut); none for the frames without protection
+  // (Accel, J1939).
+  std::optional<protocol::E2eStatus> e2e;
   int lost = 0;  // frames missing before this one (kLost only)
   // The signals were decoded: false after a CRC error, a malformed frame or a refused value.
   bool valid = false;
@@ -81,13 +79,12 @@ class LogDecoder {
 
  private:
   struct Stream {
-    bool seen = false;
-    std::uint8_t counter = 0;
+    protocol::CounterStream counter;
     StreamStats stats;
   };
   // The E2E verdict, given what the frame's decoder said (nullopt: decoded).
-  E2e check(Stream& s, const protocol::CanFrame& frame, std::optional<protocol::Error> decoded,
-            int& lost) const;
+  static protocol::E2eVerdict check(Stream& s, const protocol::CanFrame& frame,
+                                    std::optional<protocol::Error> decoded);
   std::array<std::array<Stream, 256>, kFrameKinds> streams_{};
 };
 
@@ -103,14 +100,12 @@ struct LogLine {
   protocol::CanFrame frame;
 };
 
-// Parses the common form of a candump -L line, "(SECS.USECS) IFACE ID#HEX" (1..12 second digits,
-// 3 or 8 id digits, 0..8 data bytes); false for any other text, which the caller hands to
-// protocol::parse_candump (remote frames, odd forms, errors). Where it accepts a line, it gives
-// what parse_candump gives.
+// Parses one candump -L line as protocol::parse_candump_view does (protocol/candump.hpp's one
+// parser); false for any text it refuses.
 bool parse_candump_fast(std::string_view text, LogLine& out);
-// The same for the line at p in a buffer ending at `end`, when that line is exactly the common
-// form and its newline follows the data: the newline's address (nullptr otherwise, `out` then
-// unspecified), so the caller need not look for it first.
+// Parses the line at p in a buffer ending at `end` as protocol::parse_candump_line does: the
+// address of its newline, or nullptr (`out` then unspecified) when the line is not well-formed or
+// has no newline before `end`.
 const char* parse_candump_fast_line(const char* p, const char* end, LogLine& out);
 
 // The most bytes write_json or write_csv writes for a frame logged on `iface`.

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
 #include <string>
+#include <vector>
 
 namespace inclino::protocol {
 namespace {
@@ -98,6 +100,86 @@ TEST(ProtoCandump, RefusesMalformedLines) {
        }) {
     EXPECT_FALSE(parse_candump(bad).has_value()) << bad;
   }
+}
+
+// The buffer form reads a line up to its newline as parse_candump_view reads the line alone:
+// interface a view into the buffer, remote frames with anything after the 'R', CR and spaces
+// before the newline.
+TEST(ProtoCandump, LineInABufferReadsAsTheLineAlone) {
+  const std::string buf =
+      "(1.000001) vcan0 123#R junk\n(9000000000000.999999) v 12345678#01 \r\n(2.0) v 1#\n";
+  const char* const end = buf.data() + buf.size();
+  std::int64_t t = 0;
+  std::string_view iface;
+  CanFrame f;
+  const char* nl = parse_candump_line(buf.data(), end, t, iface, f);
+  ASSERT_EQ(nl, buf.data() + buf.find('\n'));
+  EXPECT_EQ(t, 1000001);
+  EXPECT_EQ(iface, "vcan0");
+  EXPECT_EQ(iface.data(), buf.data() + 11);
+  EXPECT_TRUE(f.rtr);
+  EXPECT_EQ(f.id, 0x123u);
+  EXPECT_EQ(f.dlc, 0);
+  nl = parse_candump_line(nl + 1, end, t, iface, f);
+  ASSERT_NE(nl, nullptr);
+  EXPECT_EQ(*nl, '\n');
+  EXPECT_EQ(t, 9000000000000999999);
+  EXPECT_EQ(iface, "v");
+  EXPECT_TRUE(f.extended);
+  EXPECT_FALSE(f.rtr);
+  EXPECT_EQ(f.id, 0x12345678u);
+  EXPECT_EQ(f.dlc, 1);
+  EXPECT_EQ(f.data[0], 0x01);
+  EXPECT_EQ(parse_candump_line(nl + 1, end, t, iface, f), nullptr);  // five decimals short
+}
+
+// Lines built from candump-like pieces, then mutated at random: the buffer form accepts
+// "LINE\n" exactly when parse_candump_view accepts LINE, with the same result.
+TEST(ProtoCandump, BufferAndTextFormsAgreeOnMutatedLines) {
+  std::mt19937 rng(17);
+  const std::string alphabet = "0123456789ABCDEFabcdef#.() Rrxz-\r";
+  const std::vector<std::string> seeds = {"(1700000000.000100) vcan0 181#D204C9FD010300B4",
+                                          "(0.000000) can0 0CF02980#0040830000001114",
+                                          "(12.345678) x 7FF#",
+                                          "(1.000001) vcan1 123#R",
+                                          "(99.999999) vcan0 18FECA80#04FF00F0FF01",
+                                          "(9000000000000.000000) v 7FF#01 \r"};
+  int accepted = 0, refused = 0;
+  for (int i = 0; i < 200000; ++i) {
+    std::string text = seeds[static_cast<std::size_t>(i) % seeds.size()];
+    const int mutations = static_cast<int>(rng() % 3);
+    for (int m = 0; m < mutations; ++m) {
+      const std::size_t at = rng() % text.size();
+      switch (rng() % 3) {
+        case 0:
+          text[at] = alphabet[rng() % alphabet.size()];
+          break;
+        case 1:
+          text.erase(at, 1);
+          break;
+        default:
+          text.insert(at, 1, alphabet[rng() % alphabet.size()]);
+      }
+    }
+    const auto view = parse_candump_view(text);
+    const std::string line = text + "\n";
+    std::int64_t t = -1;
+    std::string_view iface;
+    CanFrame f;
+    const char* nl = parse_candump_line(line.data(), line.data() + line.size(), t, iface, f);
+    ASSERT_EQ(nl != nullptr, view.has_value()) << text;
+    if (!view) {
+      ++refused;
+      continue;
+    }
+    ++accepted;
+    EXPECT_EQ(nl, line.data() + text.size()) << text;
+    EXPECT_EQ(t, view->time_us) << text;
+    EXPECT_EQ(iface, view->iface) << text;
+    EXPECT_EQ(f, view->frame) << text;
+  }
+  EXPECT_GT(accepted, 50000);  // the unmutated and harmlessly mutated lines
+  EXPECT_GT(refused, 50000);
 }
 
 }  // namespace

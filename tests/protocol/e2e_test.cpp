@@ -133,5 +133,18 @@ TEST(ProtoChecker, TimesOutAndResyncs) {
   EXPECT_EQ(checker.check(tilt(1, 9), 2'000'000).status, E2eStatus::kOk);
 }
 
+// The counter check alone, with the Raw frame's 8-bit counter (modulo 256): lost is the number
+// of counters between the last one and this one, (c - last - 1) mod 256.
+TEST(E2eCounter, EightBitCounterWrapsAndCountsTheMissing) {
+  CounterStream s;
+  EXPECT_EQ(advance_counter(s, 254, 256), (E2eVerdict{E2eStatus::kOk, 0}));  // the first
+  EXPECT_EQ(advance_counter(s, 255, 256), (E2eVerdict{E2eStatus::kOk, 0}));
+  EXPECT_EQ(advance_counter(s, 255, 256), (E2eVerdict{E2eStatus::kRepeated, 0}));
+  EXPECT_EQ(advance_counter(s, 2, 256), (E2eVerdict{E2eStatus::kLost, 2}));  // 0 and 1 missing
+  EXPECT_EQ(s.counter, 2);
+  EXPECT_EQ(advance_counter(s, 1, 256), (E2eVerdict{E2eStatus::kLost, 254}));  // one behind
+  EXPECT_EQ(advance_counter(s, 2, 256), (E2eVerdict{E2eStatus::kOk, 0}));
+}
+
 }  // namespace
 }  // namespace inclino::protocol

@@ -10,7 +10,6 @@
 
 #include <cstdio>
 #include <fstream>
-#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -21,12 +20,12 @@
 namespace {
 
 using inclino::gateway::Decoded;
-using inclino::gateway::E2e;
 using inclino::gateway::FrameKind;
 using inclino::gateway::LogDecoder;
 using inclino::gateway::LogLine;
 using inclino::gateway::LogStats;
 using inclino::protocol::CanFrame;
+using inclino::protocol::E2eStatus;
 
 CanFrame frame(std::string_view candump_id_data) {
   const auto line =
@@ -47,19 +46,21 @@ TEST(Decode, TiltVerdictsRepeatedCorruptedLostThenOkAgain) {
   Decoded d;
   struct Step {
     const char* frame;
-    E2e verdict;
+    E2eStatus verdict;
     int lost;
   };
-  const std::vector<Step> steps = {{kTiltC3, E2e::kOk, 0},   {kTiltC3, E2e::kRepeated, 0},
-                                   {kTiltC4, E2e::kOk, 0},   {kTiltC5BadCrc, E2e::kCrc, 0},
-                                   {kTiltC7, E2e::kLost, 2}, {kTiltC8, E2e::kOk, 0}};
+  const std::vector<Step> steps = {
+      {kTiltC3, E2eStatus::kOk, 0},   {kTiltC3, E2eStatus::kRepeated, 0},
+      {kTiltC4, E2eStatus::kOk, 0},   {kTiltC5BadCrc, E2eStatus::kCrcError, 0},
+      {kTiltC7, E2eStatus::kLost, 2}, {kTiltC8, E2eStatus::kOk, 0}};
   for (const auto& s : steps) {
     ASSERT_TRUE(dec.decode(frame(s.frame), d)) << s.frame;
     EXPECT_EQ(d.kind, FrameKind::kTilt);
     EXPECT_EQ(d.address, 1);
     EXPECT_EQ(d.e2e, s.verdict) << s.frame;
     EXPECT_EQ(d.lost, s.lost) << s.frame;
-    EXPECT_EQ(d.valid, s.verdict != E2e::kCrc) << s.frame;  // no values from a corrupted frame
+    EXPECT_EQ(d.valid, s.verdict != E2eStatus::kCrcError)
+        << s.frame;  // no values from a corrupted frame
   }
   const auto& st = dec.stats(FrameKind::kTilt, 1);
   EXPECT_EQ(st.frames, 6u);
@@ -88,13 +89,13 @@ TEST(Decode, StreamsAreKeptPerNodeAndFrameType) {
   ASSERT_TRUE(dec.decode(frame("483#DC05CEFF010000FF"), d));
   EXPECT_EQ(d.kind, FrameKind::kAlarm);
   EXPECT_EQ(d.address, 3);
-  EXPECT_EQ(d.e2e, E2e::kOk);
+  EXPECT_EQ(d.e2e, E2eStatus::kOk);
   EXPECT_EQ(d.alarm.bits, 1);
   EXPECT_DOUBLE_EQ(d.alarm.pitch_deg, 15.0);
   EXPECT_DOUBLE_EQ(d.alarm.roll_deg, -0.5);
   // Node 1's Tilt stream did not see the Alarm: counter 4 follows 3.
   ASSERT_TRUE(dec.decode(frame(kTiltC4), d));
-  EXPECT_EQ(d.e2e, E2e::kOk);
+  EXPECT_EQ(d.e2e, E2eStatus::kOk);
   EXPECT_EQ(dec.stats(FrameKind::kAlarm, 3).frames, 1u);
   EXPECT_EQ(dec.stats(FrameKind::kTilt, 1).frames, 2u);
 }
@@ -104,15 +105,15 @@ TEST(Decode, RawCounterWrapsAt256AndGapsAreLost) {
   Decoded d;
   // Raw node 2: ax 100, ay -100, az 16384 LSB; counters 255, 0 (the wrap), 2 (one lost).
   ASSERT_TRUE(dec.decode(frame("382#64009CFF0040FFF8"), d));
-  EXPECT_EQ(d.e2e, E2e::kOk);
+  EXPECT_EQ(d.e2e, E2eStatus::kOk);
   EXPECT_EQ(d.raw.ax_lsb, 100);
   EXPECT_EQ(d.raw.ay_lsb, -100);
   EXPECT_EQ(d.raw.az_lsb, 16384);
   EXPECT_EQ(d.raw.sample_counter, 255);
   ASSERT_TRUE(dec.decode(frame("382#64009CFF0040003C"), d));
-  EXPECT_EQ(d.e2e, E2e::kOk);
+  EXPECT_EQ(d.e2e, E2eStatus::kOk);
   ASSERT_TRUE(dec.decode(frame("382#64009CFF00400206"), d));
-  EXPECT_EQ(d.e2e, E2e::kLost);
+  EXPECT_EQ(d.e2e, E2eStatus::kLost);
   EXPECT_EQ(d.lost, 1);
 }
 
@@ -121,10 +122,10 @@ TEST(Decode, ShortProtectedFrameIsMalformedAndLeavesTheStream) {
   Decoded d;
   ASSERT_TRUE(dec.decode(frame(kTiltC3), d));
   ASSERT_TRUE(dec.decode(frame("181#D204C9FD0104"), d));
-  EXPECT_EQ(d.e2e, E2e::kMalformed);
+  EXPECT_EQ(d.e2e, E2eStatus::kMalformed);
   EXPECT_FALSE(d.valid);
   ASSERT_TRUE(dec.decode(frame(kTiltC4), d));
-  EXPECT_EQ(d.e2e, E2e::kOk);
+  EXPECT_EQ(d.e2e, E2eStatus::kOk);
 }
 
 TEST(Decode, GoodCrcButRefusedValuesKeepTheE2eVerdict) {
@@ -132,13 +133,13 @@ TEST(Decode, GoodCrcButRefusedValuesKeepTheE2eVerdict) {
   Decoded d;
   // Counter 3 with reserved byte 6 = 01 (CRC over it good): E2E ok, values refused.
   ASSERT_TRUE(dec.decode(frame("181#D204C9FD010301A9"), d));
-  EXPECT_EQ(d.e2e, E2e::kOk);
+  EXPECT_EQ(d.e2e, E2eStatus::kOk);
   EXPECT_FALSE(d.valid);
   ASSERT_TRUE(d.error.has_value());
   EXPECT_EQ(*d.error, inclino::protocol::Error::kMalformed);
   // Pitch 0x8000 = -327.68 deg, beyond +-180 (CRC good): counter 3 again is a repeat.
   ASSERT_TRUE(dec.decode(frame("181#0080C9FD0103006D"), d));
-  EXPECT_EQ(d.e2e, E2e::kRepeated);
+  EXPECT_EQ(d.e2e, E2eStatus::kRepeated);
   EXPECT_FALSE(d.valid);
   EXPECT_EQ(*d.error, inclino::protocol::Error::kOutOfRange);
   EXPECT_EQ(dec.stats(FrameKind::kTilt, 1).refused, 2u);
@@ -150,7 +151,7 @@ TEST(Decode, AccelHasNoE2eAndTemperatureNotAvailable) {
   // Ax 1000 (0.1 g) E8 03, Ay 0, Az 10000 (1 g) 10 27, temperature 0x8000: not available.
   ASSERT_TRUE(dec.decode(frame("281#E803000010270080"), d));
   EXPECT_EQ(d.kind, FrameKind::kAccel);
-  EXPECT_EQ(d.e2e, E2e::kNone);
+  EXPECT_FALSE(d.e2e.has_value());
   EXPECT_DOUBLE_EQ(d.accel.ax_g, 0.1);
   EXPECT_DOUBLE_EQ(d.accel.az_g, 1.0);
   EXPECT_FALSE(d.accel.temperature_c.has_value());
@@ -165,7 +166,7 @@ TEST(Decode, J1939Ssi2SsiDm1BySourceAddress) {
   ASSERT_TRUE(dec.decode(frame("0CF02980#0040830000001114"), d));
   EXPECT_EQ(d.kind, FrameKind::kSsi2);
   EXPECT_EQ(d.address, 0x80);
-  EXPECT_EQ(d.e2e, E2e::kNone);
+  EXPECT_FALSE(d.e2e.has_value());
   EXPECT_DOUBLE_EQ(*d.ssi2.pitch_deg, 12.5);
   EXPECT_DOUBLE_EQ(*d.ssi2.roll_deg, -250.0);
   EXPECT_EQ(d.ssi2.pitch_compensation, inclino::protocol::j1939::Compensation::on);
@@ -199,9 +200,9 @@ TEST(Decode, OtherFramesAreNotInclinoFrames) {
   EXPECT_FALSE(dec.decode(frame("18FEF180#FFFFFFFFFFFFFFFF"), d));  // CCVS, not ours
 }
 
-// ---- the fast candump path: what it accepts, protocol::parse_candump gives too
+// ---- candump lines into LogLine (protocol/candump.hpp's parser; its grammar is tested there)
 
-TEST(DecodeFastParse, UsualLineGivesTimeIfaceAndFrame) {
+TEST(DecodeParse, UsualLineGivesTimeIfaceAndFrame) {
   LogLine l;
   ASSERT_TRUE(
       inclino::gateway::parse_candump_fast("(1700000000.000100) vcan0 181#D204C9FD010300B4", l));
@@ -219,79 +220,29 @@ TEST(DecodeFastParse, UsualLineGivesTimeIfaceAndFrame) {
   EXPECT_EQ(l.frame.dlc, 0);
 }
 
-TEST(DecodeFastParse, LeavesRemoteOddAndBadLinesToTheFullParser) {
+TEST(DecodeParse, RefusesBadLines) {
   LogLine l;
   for (const char* text :
-       {"(1.000000) vcan0 123#R", "(1.000000) vcan0 123#ABC", "(1.000000) vcan0 800#00",
-        "(1.00000) vcan0 123#00", "(1.000000) vcan0 1234#00", "(1.000000) vcan0 123##100",
-        "(1.000000)  vcan0 123#00", "(1234567890123.000000) v 123#00",
-        "(1.000000) vcan0 123#0011223344556677889"}) {
+       {"(1.000000) vcan0 123#ABC", "(1.000000) vcan0 800#00", "(1.00000) vcan0 123#00",
+        "(1.000000) vcan0 1234#00", "(1.000000) vcan0 123##100", "(1.000000)  vcan0 123#00",
+        "(9000000000001.000000) v 123#00", "(1.000000) vcan0 123#0011223344556677889"}) {
     EXPECT_FALSE(inclino::gateway::parse_candump_fast(text, l)) << text;
   }
 }
 
-// Lines built from candump-like pieces, then mutated at random: where the fast path accepts
-// a line, protocol::parse_candump (written separately) accepts it with the same result.
-TEST(DecodeFastParse, AgreesWithParseCandumpOnMutatedLines) {
-  std::mt19937 rng(17);
-  const std::string alphabet = "0123456789ABCDEFabcdef#.() Rrxz-";
-  const std::vector<std::string> seeds = {
-      "(1700000000.000100) vcan0 181#D204C9FD010300B4", "(0.000000) can0 0CF02980#0040830000001114",
-      "(12.345678) x 7FF#", "(1.000001) vcan1 123#R", "(99.999999) vcan0 18FECA80#04FF00F0FF01"};
-  int accepted = 0;
-  for (int i = 0; i < 200000; ++i) {
-    std::string text = seeds[static_cast<std::size_t>(i) % seeds.size()];
-    const int mutations = static_cast<int>(rng() % 3);
-    for (int m = 0; m < mutations; ++m) {
-      const std::size_t at = rng() % text.size();
-      switch (rng() % 3) {
-        case 0:
-          text[at] = alphabet[rng() % alphabet.size()];
-          break;
-        case 1:
-          text.erase(at, 1);
-          break;
-        default:
-          text.insert(at, 1, alphabet[rng() % alphabet.size()]);
-      }
-    }
-    LogLine fast;
-    if (!inclino::gateway::parse_candump_fast(text, fast)) continue;
-    ++accepted;
-    const auto full = inclino::protocol::parse_candump(text);
-    ASSERT_TRUE(full.has_value()) << text;
-    EXPECT_EQ(fast.stamp.time_us, full->time_us) << text;
-    EXPECT_EQ(fast.stamp.iface, full->iface) << text;
-    EXPECT_EQ(fast.frame, full->frame) << text;
-  }
-  EXPECT_GT(accepted, 50000);  // the unmutated and harmlessly mutated lines
-}
-
-// The full parser's view form (decode's path for the odd lines): the interface is a view into
-// the line itself, and remote frames and trailing CR/spaces are read as parse_candump reads them.
-TEST(DecodeFastParse, CandumpViewPointsIntoTheLine) {
-  const std::string text = "(1.000001) can-x 123#R \r";
-  const auto v = inclino::protocol::parse_candump_view(text);
-  ASSERT_TRUE(v.has_value());
-  EXPECT_EQ(v->time_us, 1000001);
-  EXPECT_EQ(v->iface, "can-x");
-  EXPECT_EQ(v->iface.data(), text.data() + 11);
-  EXPECT_TRUE(v->frame.rtr);
-  EXPECT_EQ(v->frame.id, 0x123u);
-  EXPECT_FALSE(inclino::protocol::parse_candump_view("(1.000001) can-x 123#ABC").has_value());
-}
-
-// In a buffer: each line of the common form up to its newline; a line it leaves (a CR before the
-// newline, no newline yet, a newline inside the interface) gives nullptr.
-TEST(DecodeFastParse, LineInABufferEndsAtItsNewline) {
+// In a buffer: each line up to its newline, the interface a view into the buffer; a line that is
+// not well-formed, or has no newline yet, gives nullptr.
+TEST(DecodeParse, LineInABufferEndsAtItsNewline) {
   const std::string buf =
-      "(1.000001) vcan0 181#D204C9FD010300B4\n(2.000002) can1 0CF02980#0040\n(3.000003) v 123#00";
+      "(1.000001) vcan0 181#D204C9FD010300B4\n(2.000002) can1 0CF02980#0040 \r\n(3.000003) v "
+      "123#00";
   const char* const end = buf.data() + buf.size();
   LogLine l;
   const char* nl = inclino::gateway::parse_candump_fast_line(buf.data(), end, l);
   ASSERT_EQ(nl, buf.data() + buf.find('\n'));
   EXPECT_EQ(l.stamp.time_us, 1000001);
   EXPECT_EQ(l.stamp.iface, "vcan0");
+  EXPECT_EQ(l.stamp.iface.data(), buf.data() + 11);
   EXPECT_EQ(l.frame.dlc, 8);
   EXPECT_EQ(l.frame.data[7], 0xB4);
   nl = inclino::gateway::parse_candump_fast_line(nl + 1, end, l);
@@ -303,8 +254,7 @@ TEST(DecodeFastParse, LineInABufferEndsAtItsNewline) {
   // The last line has no newline yet (the next read may continue it).
   EXPECT_EQ(inclino::gateway::parse_candump_fast_line(nl + 1, end, l), nullptr);
   for (const std::string text :
-       {"(1.000000) vcan0 181#00\r\n", "(1.000000) vcan0 181#00 \n", "(1.000000) vcan0 181#0\n",
-        "(1.000000) vc\nan0 181#00\n(2.000000) x 181#00\n", "(1.000000) vcan0 181#R\n",
+       {"(1.000000) vcan0 181#0\n", "(1.000000) vc\nan0 181#00\n(2.000000) x 181#00\n",
         "(1.000000) vcan0 181#001122334455667788\n"}) {
     EXPECT_EQ(inclino::gateway::parse_candump_fast_line(text.data(), text.data() + text.size(), l),
               nullptr)

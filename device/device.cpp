@@ -35,6 +35,34 @@ void use_sim_source(DeviceSetup& setup, sim::SimSensor sensor, double odr_hz) {
   setup.source = std::move(source);
 }
 
+BootConfig boot_config_of(const LoadResult& loaded, const DeviceConfig& factory) {
+  BootConfig boot;
+  boot.config = loaded.used_path.empty() ? factory : loaded.config;
+  boot.store_fault = loaded.store_fault;
+  boot.store_fallback = loaded.fallback;
+  boot.store_generation = loaded.generation;
+  return boot;
+}
+
+BootConfig load_boot_config(const std::string& store_path, const DeviceConfig& factory) {
+  return boot_config_of(ParamStore(store_path).load(), factory);
+}
+
+void use_boot_config(DeviceSetup& setup, const BootConfig& boot) {
+  setup.config = boot.config;
+  setup.store_fault = boot.store_fault;
+  setup.store_fallback = boot.store_fallback;
+  setup.store_generation = boot.store_generation;
+}
+
+void answer_reset(Device& device, ResetRequest request, const std::function<BootConfig()>& boot,
+                  std::int64_t now_us) {
+  if (request == ResetRequest::kNode)
+    device.reset_node(boot(), now_us);
+  else if (request == ResetRequest::kCommunication)
+    device.reset_communication(now_us);
+}
+
 Device::Device(DeviceSetup setup, bus::CanIface* can)
     : setup_(std::move(setup)),
       can_(can),
@@ -165,15 +193,9 @@ void Device::process_locked(const RawSample& sample, bool ok, const std::string&
                             std::int64_t now_us) {
   NodeState& s = state_;
   if (!booted_) {
-    if (s.store_fault) s.emcy.raise(emcy_code::kDataSet, kErrRegManufacturer);
-    if (s.older_store) {
-      LoadResult used;
-      used.fallback = setup_.store_fallback;
-      used.generation = setup_.store_generation;
-      s.emcy.raise(emcy_code::kDataSet, kErrRegManufacturer, store_fallback_emcy_bytes(used));
-      log(std::string("parameter store: an older generation is in use (") +
-          store_fallback_info(used.fallback).reason + ")");
-    }
+    raise_store_emcys_locked(s.store_fault,
+                             s.older_store ? setup_.store_fallback : StoreFallback::kNone,
+                             setup_.store_generation);
     boot_locked(now_us);
   }
   if (ok) {
@@ -326,6 +348,20 @@ void Device::boot_locked(std::int64_t now_us) {
   state_.pdo.reset(now_us);
 }
 
+void Device::raise_store_emcys_locked(bool fault, StoreFallback fallback,
+                                      std::uint64_t generation) {
+  NodeState& s = state_;
+  if (fault) s.emcy.raise(emcy_code::kDataSet, kErrRegManufacturer);
+  if (fallback != StoreFallback::kNone) {
+    LoadResult used;
+    used.fallback = fallback;
+    used.generation = generation;
+    s.emcy.raise(emcy_code::kDataSet, kErrRegManufacturer, store_fallback_emcy_bytes(used));
+    log(std::string("parameter store: an older generation is in use (") +
+        store_fallback_info(fallback).reason + ")");
+  }
+}
+
 void Device::set_j1939_address(std::uint8_t address) {
   std::lock_guard lock(mutex_);
   state_.j1939_address = address;
@@ -364,8 +400,8 @@ void Device::end_session_locked(const char* why) {
 
 // --- receiving ---------------------------------------------------------------------------------
 
-void Device::on_frame(const bus::CanFrame& frame, std::int64_t now_us) {
-  if (frame.extended || frame.rtr) return;
+ResetRequest Device::on_frame(const bus::CanFrame& frame, std::int64_t now_us) {
+  if (frame.extended || frame.rtr) return ResetRequest::kNone;
   std::uint8_t node_id;
   bool sdo_allowed, sync = false;
   {
@@ -375,46 +411,21 @@ void Device::on_frame(const bus::CanFrame& frame, std::int64_t now_us) {
     sync = frame.id == state_.config.sync_cob_id;
   }
   if (frame.id == P::kNmtCobId) {
-    if (!setup_.canopen) return;  // J1939 only: no NMT
-    // Reset node reloads the store: read it before taking the lock.
+    if (!setup_.canopen) return ResetRequest::kNone;  // J1939 only: no NMT
     const auto outcome = [&] {
       std::lock_guard lock(mutex_);
       return state_.nmt.on_command(frame, now_us);
     }();
     if (outcome.malformed) counters_.rx_malformed++;
     if (outcome.action == NmtAction::kResetNode) {
-      const auto loaded = ParamStore(setup_.store_path).load();
-      std::lock_guard lock(mutex_);
-      NodeState& s = state_;
-      DeviceConfig next = loaded.used_path.empty() ? s.factory : loaded.config;
-      if (loaded.store_fault && !s.store_fault) {
-        // As at start: files exist but none is valid, the factory defaults are in use.
-        s.store_fault = true;
-        s.emcy.raise(emcy_code::kDataSet, kErrRegManufacturer);
-      }
-      if (loaded.older_generation_in_use() && !s.older_store) {
-        // As at start: the newest file was refused, the one before it is in use.
-        s.older_store = true;
-        s.emcy.raise(emcy_code::kDataSet, kErrRegManufacturer, store_fallback_emcy_bytes(loaded));
-        log(std::string("parameter store: an older generation is in use (") +
-            store_fallback_info(loaded.fallback).reason + ")");
-      }
-      next.node_id = s.config.node_id;
-      next.serial_number = s.config.serial_number;
-      s.persisted = next;
-      s.volatile_changes.clear();
-      end_session_locked("NMT reset node");
-      if (s.security) s.security->relock();
-      if (s.modbus_security) s.modbus_security->relock();
-      const DeviceConfig before = s.config;
-      s.config = next;
-      apply_config_locked(before, now_us);
-      log("NMT: reset node, parameters reloaded");
-      reset_communication_locked(lss_ ? lss_->pending_node_id() : s.node_id, now_us);
-    } else if (outcome.action == NmtAction::kResetCommunication) {
-      std::lock_guard lock(mutex_);
-      reset_communication_locked(lss_ ? lss_->pending_node_id() : state_.node_id, now_us);
-    } else if (outcome.state_changed) {
+      flush();
+      return ResetRequest::kNode;  // the owner reloads through its boot path (reset_node)
+    }
+    if (outcome.action == NmtAction::kResetCommunication) {
+      flush();
+      return ResetRequest::kCommunication;
+    }
+    if (outcome.state_changed) {
       std::lock_guard lock(mutex_);
       const auto st = state_.nmt.state();
       if (st == P::NmtState::kOperational) state_.pdo.reset(now_us);
@@ -449,7 +460,44 @@ void Device::on_frame(const bus::CanFrame& frame, std::int64_t now_us) {
       if (result.reply) send(*result.reply);
     }
   }
-  flush();  // what the request queued (boot-up, EMCY on a store that cleared a fault)
+  flush();  // what the request queued (EMCY on a store that cleared a fault)
+  return ResetRequest::kNone;
+}
+
+void Device::reset_node(const BootConfig& boot, std::int64_t now_us) {
+  {
+    std::lock_guard lock(mutex_);
+    NodeState& s = state_;
+    DeviceConfig next = boot.config;
+    // As at start-up: a store fault or an older generation that appeared since is raised.
+    const bool new_fault = boot.store_fault && !s.store_fault;
+    const bool new_older = boot.store_fallback != StoreFallback::kNone && !s.older_store;
+    raise_store_emcys_locked(new_fault, new_older ? boot.store_fallback : StoreFallback::kNone,
+                             boot.store_generation);
+    s.store_fault = s.store_fault || new_fault;
+    s.older_store = s.older_store || new_older;
+    next.node_id = s.config.node_id;
+    next.serial_number = s.config.serial_number;
+    s.persisted = next;
+    s.volatile_changes.clear();
+    end_session_locked("NMT reset node");
+    if (s.security) s.security->relock();
+    if (s.modbus_security) s.modbus_security->relock();
+    const DeviceConfig before = s.config;
+    s.config = next;
+    apply_config_locked(before, now_us);
+    log("NMT: reset node, parameters reloaded");
+    reset_communication_locked(lss_ ? lss_->pending_node_id() : s.node_id, now_us);
+  }
+  flush();  // the boot-up, and an EMCY the reload raised
+}
+
+void Device::reset_communication(std::int64_t now_us) {
+  {
+    std::lock_guard lock(mutex_);
+    reset_communication_locked(lss_ ? lss_->pending_node_id() : state_.node_id, now_us);
+  }
+  flush();  // the boot-up
 }
 
 void Device::poll_can(std::int64_t now_us) {
@@ -709,7 +757,7 @@ void Device::update_filters() {
   can_->set_filters(filters);
 }
 
-void Device::run(const std::atomic<bool>& stop) {
+void Device::run(const std::atomic<bool>& stop, const ResetHandler& on_reset) {
   std::thread can_thread;
   if (can_ != nullptr) {
     update_filters();
@@ -725,7 +773,8 @@ void Device::run(const std::atomic<bool>& stop) {
         const auto s = can_->receive(rx, sdo_.busy() ? kCanWaitSdoMs : kCanWaitIdleMs);
         const std::int64_t now = monotonic_now_us();
         if (s == bus::BusStatus::kOk) {
-          on_frame(rx.frame, now);
+          if (const auto reset = on_frame(rx.frame, now); reset != ResetRequest::kNone && on_reset)
+            on_reset(reset, now);
         } else if (s != bus::BusStatus::kTimeout && s != bus::BusStatus::kEvent) {
           log("CAN receive failed: " + can_->last_error());
           std::this_thread::sleep_for(std::chrono::milliseconds(100));

@@ -64,6 +64,30 @@ struct DeviceSetup {
 // Makes the simulated `sensor` the setup's source (and its 0x5F00 rig).
 void use_sim_source(DeviceSetup& setup, sim::SimSensor sensor, double odr_hz = 100.0);
 
+// The configuration a device boots with, as its owner's boot path reads it from the store: at
+// start-up (into DeviceSetup) and at each NMT reset node (Device::reset_node).
+struct BootConfig {
+  DeviceConfig config;       // the stored configuration, or the factory one
+  bool store_fault = false;  // store files exist but none is valid: the factory's in use
+  StoreFallback store_fallback = StoreFallback::kNone;  // the newest file refused: why
+  std::uint64_t store_generation = 0;                   // the generation in use
+};
+
+// The boot path's store step: what the store gave (`loaded`), or `factory` where it held no valid
+// file.
+BootConfig boot_config_of(const LoadResult& loaded, const DeviceConfig& factory);
+// boot_config_of the store at `store_path`, read now.
+BootConfig load_boot_config(const std::string& store_path, const DeviceConfig& factory);
+// Takes `boot` into the setup (config and the store's state).
+void use_boot_config(DeviceSetup& setup, const BootConfig& boot);
+
+// A reset that an NMT command asks for (CiA 301 §7.2.8.3.1). The device does not reset itself:
+// on_frame hands the request to its owner, as CANopenNode's CO_process returns CO_RESET_APP and
+// CO_RESET_COMM to its main loop. The owner answers with answer_reset.
+enum class ResetRequest : std::uint8_t { kNone, kNode, kCommunication };
+// The owner's side of a reset handoff, called on the CAN thread with the request and its time.
+using ResetHandler = std::function<void(ResetRequest, std::int64_t now_us)>;
+
 class Device : private SdoTarget, private LssTarget {
  public:
   // `can` may be null (--can none). The device does not own the interface.
@@ -72,8 +96,10 @@ class Device : private SdoTarget, private LssTarget {
   Device(const Device&) = delete;
   Device& operator=(const Device&) = delete;
 
-  // Runs the loops until `stop` becomes true; returns after every thread has ended.
-  void run(const std::atomic<bool>& stop);
+  // Runs the loops until `stop` becomes true; returns after every thread has ended. Each reset
+  // an NMT command asks for goes to `on_reset`, which answers it (answer_reset): until then the
+  // node stays in its reset, serving no SDO.
+  void run(const std::atomic<bool>& stop, const ResetHandler& on_reset);
   // Blocks until the device has booted (its first sample ended NMT initialisation, so SDO is
   // served) or `stop` is set; true when booted. The J1939 link claims its address only then: a
   // J1939-only node has no boot-up message, its Address Claimed is what a peer waits for.
@@ -82,8 +108,15 @@ class Device : private SdoTarget, private LssTarget {
   // One sample through the pipeline and the frames due at now_us (the sampling thread's body;
   // public for tests with an in-memory bus).
   void step(std::int64_t now_us);
-  // Handles one received frame (the CAN thread's body).
-  void on_frame(const bus::CanFrame& frame, std::int64_t now_us);
+  // Handles one received frame (the CAN thread's body); the reset it asks of the owner, if any.
+  ResetRequest on_frame(const bus::CanFrame& frame, std::int64_t now_us);
+  // NMT reset node with `boot`, which the owner's boot path has just read from the store: ends a
+  // calibration session, relocks both channels, forgets the volatile changes, takes the
+  // configuration (the active node-ID and the serial stay), raises the store's EMCYs as at
+  // start-up, then resets the communication (boot-up).
+  void reset_node(const BootConfig& boot, std::int64_t now_us);
+  // NMT reset communication: the pending node-ID (LSS) becomes active, then boot-up.
+  void reset_communication(std::int64_t now_us);
   // The CAN thread's timers (SDO timeout, the end of a CAN overrun) at now_us.
   void poll_can(std::int64_t now_us);
   // A CAN controller or receive-queue event (the CAN thread's, after each receive): EMCY
@@ -160,7 +193,9 @@ class Device : private SdoTarget, private LssTarget {
   void apply_config_locked(const DeviceConfig& before, std::int64_t now_us);
   // NMT boot (initialisation done): boot-up, then pre-operational or operational.
   void boot_locked(std::int64_t now_us);
-  void on_nmt_locked(const bus::CanFrame& frame, std::int64_t now_us);
+  // EMCY 0x6300 for a store fault (`fault`) and for an older generation in use (`fallback` not
+  // kNone, with its case and `generation`), as the boot raises them.
+  void raise_store_emcys_locked(bool fault, StoreFallback fallback, std::uint64_t generation);
   // Makes `node_id` active (LSS, reset communication) and reboots the communication.
   void reset_communication_locked(std::uint8_t node_id, std::int64_t now_us);
   void end_session_locked(const char* why);
@@ -197,5 +232,11 @@ class Device : private SdoTarget, private LssTarget {
   SdoServer sdo_;
   std::optional<LssSlave> lss_;
 };
+
+// The owner's answer to `request`, as CANopenNode's main loop answers CO_RESET_APP and
+// CO_RESET_COMM: reset node reads the store through `boot` (the boot path the owner started the
+// device with) and resets the node; reset communication resets the communication.
+void answer_reset(Device& device, ResetRequest request, const std::function<BootConfig()>& boot,
+                  std::int64_t now_us);
 
 }  // namespace inclino::device

@@ -7,6 +7,7 @@
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <thread>
 
 #include "bus/socketcan.hpp"
@@ -189,14 +190,10 @@ int main(int argc, char** argv) {
     return 2;
   }
 
-  device::DeviceSetup setup;
   const auto loaded = device::ParamStore(store_path).load();
   log_line(loaded.summary());
-  setup.config = loaded.config;
-  setup.store_fault = loaded.store_fault;
-  setup.store_fallback = loaded.fallback;  // the newest file refused: status bit 7, EMCY 0x6300
-  setup.store_generation = loaded.generation;
-  setup.store_path = store_path;
+  // The command line's settings, which win over the store's at start-up and at each reset node.
+  std::optional<std::uint8_t> node_override;
   if (!node_arg.empty()) {
     int node = 0;
     if (node_arg == "unconfigured") {
@@ -211,40 +208,33 @@ int main(int argc, char** argv) {
         return 2;
       }
     }
-    setup.config.node_id = static_cast<std::uint8_t>(node);
+    node_override = static_cast<std::uint8_t>(node);
   }
-  if (!protocol_arg.empty())
-    setup.config.j1939.protocol = protocol_arg == "canopen" ? 0 : protocol_arg == "j1939" ? 1 : 2;
+  std::optional<std::uint64_t> j1939_name;
   if (!j1939_name_arg.empty()) {
     const auto name = protocol::j1939::parse_name_hex(j1939_name_arg);
     if (!name) {
       log_line("--j1939-name: " + j1939_name_arg + " is not 16 hex digits");
       return 2;
     }
-    const std::uint64_t v = protocol::j1939::encode_name(*name);
-    setup.config.j1939.name_low = static_cast<std::uint32_t>(v);
-    setup.config.j1939.name_high = static_cast<std::uint32_t>(v >> 32);
+    j1939_name = protocol::j1939::encode_name(*name);
   }
-  if (j1939_address >= 0) setup.config.j1939.address = static_cast<std::uint8_t>(j1939_address);
-  setup.canopen = setup.config.j1939.protocol != 1;
-  if (modbus_baud != 0) setup.config.modbus_baud = modbus_baud;
-  if (!modbus_parity.empty())
-    setup.config.modbus_parity = static_cast<device::Parity>(modbus_parity[0]);
-  if (modbus_slave != 0) setup.config.modbus_slave = static_cast<std::uint8_t>(modbus_slave);
-  // The unit's serial: the command line, the store, the simulator's seed, or a random draw.
-  if (serial != 0) {
-    setup.config.serial_number = serial;
-  } else if (setup.config.serial_number == 0) {
-    if (sensor == "sim") {
-      setup.config.serial_number = device::sim_serial(sim_seed);
-    } else {
-      std::uint32_t drawn = 0;
-      while (drawn == 0 &&
-             RAND_bytes(reinterpret_cast<unsigned char*>(&drawn), sizeof drawn) == 1) {
-      }
-      setup.config.serial_number = drawn;
+  const auto apply_command_line = [&](device::DeviceConfig& c) {
+    if (node_override) c.node_id = *node_override;
+    if (!protocol_arg.empty())
+      c.j1939.protocol = protocol_arg == "canopen" ? 0 : protocol_arg == "j1939" ? 1 : 2;
+    if (j1939_name) {
+      c.j1939.name_low = static_cast<std::uint32_t>(*j1939_name);
+      c.j1939.name_high = static_cast<std::uint32_t>(*j1939_name >> 32);
     }
-  }
+    if (j1939_address >= 0) c.j1939.address = static_cast<std::uint8_t>(j1939_address);
+    if (modbus_baud != 0) c.modbus_baud = modbus_baud;
+    if (!modbus_parity.empty()) c.modbus_parity = static_cast<device::Parity>(modbus_parity[0]);
+    if (modbus_slave != 0) c.modbus_slave = static_cast<std::uint8_t>(modbus_slave);
+  };
+
+  device::DeviceSetup setup;
+  setup.store_path = store_path;
   setup.log = log_line;
   sensor_limits.magnitude_fault_us = std::llround(accel_fault_ms * 1000.0);
   sensor_limits.saturation_fault_us = std::llround(saturation_fault_ms * 1000.0);
@@ -285,7 +275,6 @@ int main(int argc, char** argv) {
       // Factory calibration: this part's nominal sensitivity on the diagonal.
       const auto g = static_cast<float>(setup.source->sensitivity_g_per_lsb());
       setup.factory.calibration = {0, g, 0, 0, 0, 0, g, 0, 0, 0, 0, g};
-      if (loaded.used_path.empty()) setup.config.calibration = setup.factory.calibration;
     }
   } catch (const std::exception& e) {
     log_line(e.what());
@@ -293,6 +282,31 @@ int main(int argc, char** argv) {
   }
 
   setup.sensor_limits = sensor_limits;
+
+  // The boot path, at start-up and at each NMT reset node: the store (the factory configuration
+  // where it holds no valid file), then the command line.
+  const device::DeviceConfig factory = setup.factory;
+  const auto boot_config = [&](const device::LoadResult& stored) {
+    auto boot = device::boot_config_of(stored, factory);
+    apply_command_line(boot.config);
+    return boot;
+  };
+  device::use_boot_config(setup, boot_config(loaded));
+  setup.canopen = setup.config.j1939.protocol != 1;
+  // The unit's serial: the command line, the store, the simulator's seed, or a random draw.
+  if (serial != 0) {
+    setup.config.serial_number = serial;
+  } else if (setup.config.serial_number == 0) {
+    if (sensor == "sim") {
+      setup.config.serial_number = device::sim_serial(sim_seed);
+    } else {
+      std::uint32_t drawn = 0;
+      while (drawn == 0 &&
+             RAND_bytes(reinterpret_cast<unsigned char*>(&drawn), sizeof drawn) == 1) {
+      }
+      setup.config.serial_number = drawn;
+    }
+  }
 
   std::unique_ptr<bus::SocketCan> can;
   if (can_iface != "none") {
@@ -366,7 +380,11 @@ int main(int argc, char** argv) {
       dev.node() == device::kNodeUnconfigured ? "unconfigured (LSS)" : std::to_string(dev.node());
   log_line("running: node " + node_text + ", serial " + std::to_string(dev.config().serial_number) +
            " on " + can_iface + (modbus_dev.empty() ? "" : ", Modbus RTU on " + modbus_dev));
-  dev.run(g_stop);
+  // A reset node reloads through the boot path above; the device keeps its node-ID and serial.
+  dev.run(g_stop, [&](device::ResetRequest request, std::int64_t now_us) {
+    device::answer_reset(
+        dev, request, [&] { return boot_config(device::ParamStore(store_path).load()); }, now_us);
+  });
   if (j1939_thread.joinable()) j1939_thread.join();
   if (modbus) modbus->stop();
   const auto& c = dev.counters();

@@ -209,9 +209,10 @@ class DeviceServices : public ::testing::Test {
     }
     return out;
   }
-  // One received frame at now_; what the device sent in answer.
+  // One received frame at now_, a reset it asks for answered as device/main.cpp answers it;
+  // what the device sent.
   Frames deliver(const P::CanFrame& f) {
-    dev_->on_frame(f, now_);
+    testutil::answer_reset(*dev_, dev_->on_frame(f, now_), store_.string(), now_);
     return drain();
   }
   // One SDO request (bytes 0..7) to node_; its one reply on 0x580+node_.
@@ -490,23 +491,47 @@ TEST_F(DeviceServices, ResetNodeAppliesAStored0x1F80) {
   EXPECT_EQ(count(run(50'000), 0x181), 0u);
 }
 
-TEST_F(DeviceServices, ResetNodeReloadsTheStoredParameters) {
+// The device hands reset node to its owner and reloads nothing itself. The owner's boot path reads
+// the store as it is then: rewritten behind the device's back (600 ms, where the device stored
+// 500 ms), so that only a reload through the boot path gives 600, in place of the live 700. The
+// boot-up follows the owner's answer, which also relocks.
+TEST_F(DeviceServices, ResetNodeIsHandedToTheOwnerWhoseBootPathReloadsTheStore) {
   boot();
   unlock();
   ASSERT_EQ(write(0x1017, 0, 500, 2), 0u);
   ASSERT_EQ(write(0x1010, 1, kSave, 4), 0u);
   ASSERT_EQ(write(0x1017, 0, 700, 2), 0u);  // live, not stored
-  EXPECT_EQ(read(0x1017, 0), 700u);
-  const Frames frames = deliver(nmt(0x81, 1));
+  EXPECT_EQ(dev_->on_frame(nmt(0x81, 1), now_), ResetRequest::kNode);
+  EXPECT_TRUE(drain().empty());                // no boot-up before the owner answers
+  EXPECT_EQ(dev_->config().heartbeat_ms, 700);  // nothing reloaded by the device
+  DeviceConfig stored = ParamStore(store_.string()).load().config;
+  ASSERT_EQ(stored.heartbeat_ms, 500);
+  stored.heartbeat_ms = 600;
+  ASSERT_TRUE(ParamStore(store_.string()).store(stored).ok);
+  testutil::answer_reset(*dev_, ResetRequest::kNode, store_.string(), now_);
+  const Frames frames = drain();
   ASSERT_EQ(frames.size(), 1u);
   EXPECT_EQ(str(frames[0]), "701 [00]");
-  EXPECT_EQ(read(0x1017, 0), 500u);
+  EXPECT_EQ(read(0x1017, 0), 600u);
   EXPECT_EQ(read(0x2300, 3), 0u);  // the reset relocked
   const std::int64_t t_reset = now_;
-  const auto hb = with_id(run(500'000), 0x701);
+  const auto hb = with_id(run(600'000), 0x701);
   ASSERT_EQ(hb.size(), 1u);
   EXPECT_EQ(str(hb[0].frame), "701 [05]");
-  EXPECT_EQ(hb[0].at_us - t_reset, 500'000);
+  EXPECT_EQ(hb[0].at_us - t_reset, 600'000);
+}
+
+// Reset communication is handed over too, and reloads nothing: the live value stays.
+TEST_F(DeviceServices, ResetCommunicationIsHandedToTheOwnerAndKeepsTheLiveValues) {
+  boot();
+  ASSERT_EQ(write(0x1017, 0, 700, 2), 0u);
+  EXPECT_EQ(dev_->on_frame(nmt(0x82, 1), now_), ResetRequest::kCommunication);
+  EXPECT_TRUE(drain().empty());
+  testutil::answer_reset(*dev_, ResetRequest::kCommunication, store_.string(), now_);
+  const Frames frames = drain();
+  ASSERT_EQ(frames.size(), 1u);
+  EXPECT_EQ(str(frames[0]), "701 [00]");
+  EXPECT_EQ(read(0x1017, 0), 700u);
 }
 
 TEST_F(DeviceServices, ResetNodeWithoutAStoreGoesBackToTheFactoryValues) {

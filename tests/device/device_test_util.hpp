@@ -13,6 +13,7 @@
 #include <functional>
 #include <memory>
 #include <span>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -171,6 +172,15 @@ inline SecurityAccess::SeedSource counting_seeds(std::shared_ptr<int> draws = nu
     seed.fill(static_cast<std::uint8_t>(*draws));
     return true;
   };
+}
+
+// The owner's answer to a reset the device asked for, as device/main.cpp gives it: reset node
+// through the boot path of a device with the store at `store_path` and the `factory`
+// configuration (DeviceSetup's default unless a test changed it).
+inline void answer_reset(Device& device, ResetRequest request, const std::string& store_path,
+                         std::int64_t now_us, const DeviceConfig& factory = {}) {
+  device::answer_reset(
+      device, request, [&] { return load_boot_config(store_path, factory); }, now_us);
 }
 
 }  // namespace inclino::device::testutil

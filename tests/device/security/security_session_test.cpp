@@ -415,7 +415,8 @@ TEST_F(SecuritySession, ResetNodeClearsTheVolatileList) {
   reset.id = 0x000;
   reset.dlc = 2;
   reset.data = {0x81, 0x01};
-  dev_->on_frame(reset, now_);  // NMT reset node
+  // NMT reset node, answered as device/main.cpp answers it.
+  testutil::answer_reset(*dev_, dev_->on_frame(reset, now_), store_.string(), now_);
   drain();
   EXPECT_EQ(read(0x2500, 7), 0u);
   EXPECT_EQ(read(0x1017, 0), 1000u);  // no store: the factory value again

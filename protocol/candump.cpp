@@ -21,9 +21,13 @@ const char* parse_fields(const char* p, const char* const end, std::int64_t& tim
   if (end - p < 16 || *p++ != '(') return nullptr;
   std::int64_t secs = 0;
   const char* const secs_begin = p;
+  // Twelve digits stay below kMaxSeconds; beyond them each digit is checked (before an int64
+  // could overflow).
+  const char* const unchecked_end = end - p > 12 ? p + 12 : end;
+  while (p < unchecked_end && *p >= '0' && *p <= '9') secs = secs * 10 + (*p++ - '0');
   while (p < end && *p >= '0' && *p <= '9') {
     secs = secs * 10 + (*p++ - '0');
-    if (secs > kMaxSeconds) return nullptr;  // also before an int64 could overflow
+    if (secs > kMaxSeconds) return nullptr;
   }
   if (p == secs_begin || end - p < 8 || *p++ != '.') return nullptr;
   std::int64_t usecs = 0;
@@ -49,12 +53,6 @@ const char* parse_fields(const char* p, const char* const end, std::int64_t& tim
   f.extended = extended;
   f.data = {};
   time_us = secs * 1000000 + usecs;
-  if (p < end && (*p == 'R' || *p == 'r')) {
-    f.rtr = true;
-    f.dlc = 0;
-    return p + 1;
-  }
-  f.rtr = false;
   std::uint8_t dlc = 0;
   for (; dlc < 8 && end - p >= 2; ++dlc, p += 2) {
     const int hi = hex_digit_value(p[0]), lo = hex_digit_value(p[1]);
@@ -62,7 +60,9 @@ const char* parse_fields(const char* p, const char* const end, std::int64_t& tim
     f.data[dlc] = static_cast<std::uint8_t>((hi << 4) | lo);
   }
   f.dlc = dlc;
-  return p;
+  // A remote frame: 'R' where the data would start ('R' is no hex digit, so no byte was read).
+  f.rtr = dlc == 0 && p < end && (*p == 'R' || *p == 'r');
+  return f.rtr ? p + 1 : p;
 }
 
 }  // namespace
@@ -115,6 +115,7 @@ const char* parse_candump_line(const char* p, const char* end, std::int64_t& tim
                                std::string_view& iface, CanFrame& frame) {
   const char* q = parse_fields<true>(p, end, time_us, iface, frame);
   if (q == nullptr) return nullptr;
+  if (q < end && *q == '\n') return q;  // the common line: its newline right after the data
   if (frame.rtr)
     return static_cast<const char*>(std::memchr(q, '\n', static_cast<std::size_t>(end - q)));
   while (q < end && (*q == '\r' || *q == ' ')) ++q;

@@ -51,6 +51,24 @@ P::E2eVerdict LogDecoder::check(Stream& s, const P::CanFrame& f, std::optional<P
   return P::advance_counter(s.counter, counter, modulo);
 }
 
+namespace {
+
+// Moves a decoder's value into `into`; nullopt, or the reason it refused: a Result's own error,
+// `refused` for the J1939 decoders (a std::optional, which says none).
+template <typename R, typename T>
+std::optional<P::Error> take(R&& result, T& into, P::Error refused = P::Error::kMalformed) {
+  if (result) {
+    into = std::move(*result);
+    return std::nullopt;
+  }
+  if constexpr (requires { result.error(); })
+    return result.error();
+  else
+    return refused;
+}
+
+}  // namespace
+
 bool LogDecoder::decode(const P::CanFrame& f, Decoded& out) {
   FrameKind kind;
   int address;
@@ -100,46 +118,25 @@ bool LogDecoder::decode(const P::CanFrame& f, Decoded& out) {
   const auto payload = f.rtr ? std::span<const std::uint8_t>() : f.payload();
   switch (kind) {
     case FrameKind::kTilt:
-      if (auto r = P::decode_tilt(address, f); r)
-        out.tilt = *r;
-      else
-        error = r.error();
+      error = take(P::decode_tilt(address, f), out.tilt);
       break;
     case FrameKind::kAccel:
-      if (auto r = P::decode_accel(address, f); r)
-        out.accel = *r;
-      else
-        error = r.error();
+      error = take(P::decode_accel(address, f), out.accel);
       break;
     case FrameKind::kRaw:
-      if (auto r = P::decode_raw(address, f); r)
-        out.raw = *r;
-      else
-        error = r.error();
+      error = take(P::decode_raw(address, f), out.raw);
       break;
     case FrameKind::kAlarm:
-      if (auto r = P::decode_alarm(address, f); r)
-        out.alarm = *r;
-      else
-        error = r.error();
+      error = take(P::decode_alarm(address, f), out.alarm);
       break;
     case FrameKind::kSsi2:
-      if (auto r = J::decode_ssi2(payload); r)
-        out.ssi2 = *r;
-      else
-        error = P::Error::kWrongDlc;
+      error = take(J::decode_ssi2(payload), out.ssi2, P::Error::kWrongDlc);
       break;
     case FrameKind::kSsi:
-      if (auto r = J::decode_ssi(payload); r)
-        out.ssi = *r;
-      else
-        error = P::Error::kWrongDlc;
+      error = take(J::decode_ssi(payload), out.ssi, P::Error::kWrongDlc);
       break;
     case FrameKind::kDm1:
-      if (auto r = J::decode_dm1(payload); r)
-        out.dm1 = std::move(*r);
-      else
-        error = P::Error::kMalformed;
+      error = take(J::decode_dm1(payload), out.dm1, P::Error::kMalformed);
       break;
   }
   out.valid = !error;
@@ -183,10 +180,6 @@ bool parse_candump_fast(std::string_view text, LogLine& out) {
   if (!line) return false;
   out = LogLine{{line->time_us, line->iface}, line->frame};
   return true;
-}
-
-const char* parse_candump_fast_line(const char* p, const char* end, LogLine& out) {
-  return P::parse_candump_line(p, end, out.stamp.time_us, out.stamp.iface, out.frame);
 }
 
 namespace {

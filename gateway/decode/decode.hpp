@@ -23,6 +23,7 @@
 
 #include "protocol/bus_load.hpp"
 #include "protocol/can_frame.hpp"
+#include "protocol/candump.hpp"
 #include "protocol/e2e.hpp"
 #include "protocol/error.hpp"
 #include "protocol/frames.hpp"
@@ -106,7 +107,9 @@ bool parse_candump_fast(std::string_view text, LogLine& out);
 // Parses the line at p in a buffer ending at `end` as protocol::parse_candump_line does: the
 // address of its newline, or nullptr (`out` then unspecified) when the line is not well-formed or
 // has no newline before `end`.
-const char* parse_candump_fast_line(const char* p, const char* end, LogLine& out);
+inline const char* parse_candump_fast_line(const char* p, const char* end, LogLine& out) {
+  return protocol::parse_candump_line(p, end, out.stamp.time_us, out.stamp.iface, out.frame);
+}
 
 // The most bytes write_json or write_csv writes for a frame logged on `iface`.
 std::size_t line_bytes_max(std::string_view iface);

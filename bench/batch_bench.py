@@ -1,4 +1,4 @@
-"""End-of-line batch: `calibrate --nodes` of 1, 4 and 16 simulated units on one vcan bus (issue 15):
+"""End-of-line batch: `calibrate --nodes` of 1, 4 and 16 simulated units on one vcan bus:
 wall time (target: 16 units <= 1.2x one unit), the bus load the batch put on the wire, frames lost,
 and every unit's calibrated error at 20 random orientations.
 

@@ -13,7 +13,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-TARGET_NS = 50.0  # issue 14: the per-sample pipeline, ns per sample
+TARGET_NS = 50.0  # the per-sample pipeline, ns per sample
 
 
 def gbench_rows(path):

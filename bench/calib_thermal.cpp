@@ -1,4 +1,4 @@
-// bench-calib_thermal: accuracy of the two-temperature compensation (calib/thermal, issue 12).
+// bench-calib_thermal: accuracy of the two-temperature compensation (calib/thermal).
 //
 // For each of 100 devices drawn with offset drift within +-0.5 mg/degC and sensitivity drift
 // within +-0.01 %/degC (the LIS3DH TCOff and TCSo figures of the issue): the six positions of

@@ -1,5 +1,5 @@
 """Calibration overhead: `calibrate --rig sim` wall time minus the six capture times, split into
-its steps (issue 14), from result.json's "timings" that the gateway writes.
+its steps, from result.json's "timings" that the gateway writes.
 
 Run (from the repository root, after a build; vcan through the project's VM):
   scripts/with-vcan /usr/bin/python3 bench/calibrate_bench.py [--runs N] [--seconds S] [--quick]

@@ -14,7 +14,7 @@ and decoded with the same signals. Python decodes the first M frames (default 10
 time is scaled to N; pass --python-frames N to time it on the whole log. Every tool runs R times
 (default 3) and its fastest run counts (wall time); the CPU seconds (user + system) of that run are
 printed beside it, a figure a busy machine disturbs less. Prints a markdown table; asserts nothing
-(issue 14 targets: ours >= 50x Python, within 2x of log2asc)."""
+(targets: ours >= 50x Python, within 2x of log2asc)."""
 
 import argparse
 import os

@@ -15,7 +15,7 @@ time a real line would take:
                (request, response, and the t3.5 silence that ends the request; 11 bits a
                character: the device's line with parity N is 8N2, its factory 8E1 is also 11,
                Modbus over Serial Line v1.02 section 2.5.1)
-  figure     = turnaround + wire limit;   ratio = figure / wire limit   (issue 14: <= 1.1)
+  figure     = turnaround + wire limit;   ratio = figure / wire limit   (<= 1.1)
 
 Above 19200 baud the serial-line spec fixes t3.5 at 1.75 ms; the limit here uses 3.5 characters at
 the baud rate instead (0.33 ms at 115200), the stricter reference. A third server, a canned
@@ -281,7 +281,7 @@ def print_table(rows, n):
             "wire time of request + response", limit_ms, f50 / limit_ms, "<= 1.1",
             f50 / limit_ms <= 1.1, f"p99 {f99 / limit_ms:.3f}x")
     load = os.getloadavg()
-    print(f"target (issue 14): ratio <= 1.1, not asserted; load average {load[0]:.2f} "
+    print(f"target: ratio <= 1.1, not asserted; load average {load[0]:.2f} "
           f"{load[1]:.2f} {load[2]:.2f} on {os.cpu_count()} CPUs; {time.strftime('%Y-%m-%d')}")
 
 

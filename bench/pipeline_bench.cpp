@@ -1,4 +1,4 @@
-// bench-pipeline_bench: ns per sample through inclino-device's per-sample path (issue 14).
+// bench-pipeline_bench: ns per sample through inclino-device's per-sample path.
 //
 // What the sampling thread does per sample (Device::step, device/device.cpp), timed as a whole:
 //
@@ -24,7 +24,7 @@
 //
 // Inputs: the part of sim seed 42 with the device's drift figures; the rig sweeps pitch +-20 deg
 // (crossing the 10 deg alarm limit) and roll +-8 deg, temperature 15..35 degC, noise on, 4096
-// samples replayed in a ring, the time advancing 10 ms per sample. Target (issue 14): <= 50 ns per
+// samples replayed in a ring, the time advancing 10 ms per sample. Target: <= 50 ns per
 // sample; printed beside the figure, not asserted.
 //
 // Run: build/bin/bench-pipeline_bench   (any --benchmark_* flag; --benchmark_min_time=0.01 quick)

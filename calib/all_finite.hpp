@@ -1,4 +1,4 @@
-// v.allFinite() for a 3-vector in fewer instructions (issue 14, per sample): x - x is +0 for a
+// v.allFinite() for a 3-vector in fewer instructions (per sample): x - x is +0 for a
 // finite x and NaN for an infinite or NaN one, so the sum (x - x) + (y - y) + (z - z), in any
 // order, is +0 exactly when all three are finite and NaN otherwise (0 + NaN is NaN; no infinity
 // can arise). One subtraction of the vector, one sum, one comparison instead of three of each.

@@ -1,5 +1,5 @@
 // INCLINO_ALWAYS_INLINE: inlined even where the compiler's size heuristic would make a call (the
-// per-sample functions the device's pipeline calls, issue 14).
+// per-sample functions the device's pipeline calls).
 #pragma once
 
 #if defined(__GNUC__)

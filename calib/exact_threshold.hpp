@@ -1,5 +1,5 @@
-// A comparison of f(v) with a constant as a comparison of v itself, exact for every v (issue 14:
-// a square root per sample replaced by a comparison of the squared quantity):
+// A comparison of f(v) with a constant as a comparison of v itself, exact for every v (a
+// square root per sample replaced by a comparison of the squared quantity):
 //
 //   f monotone: v1 <= v2 implies f(v1) <= f(v2) on [+0, +inf] (e.g. f(v) = 1000 * sqrt(v) in
 //   double arithmetic: sqrt and the product by a positive constant are correctly rounded, and

@@ -1,4 +1,4 @@
-// atan2 for the per-sample angles (issue 14): one division and a degree-21 odd polynomial instead
+// atan2 for the per-sample angles: one division and a degree-21 odd polynomial instead
 // of libm's table-driven atan2, within 1e-15 rad of the exact angle.
 //
 //   fast_atan2(y, x), for finite x, y with 0 < |x|, |y| <= 2^1000 (every other input, i.e. zeros,

@@ -1,4 +1,4 @@
-// Two doubles operated on lane by lane, for the per-sample path (issue 14): pitch and roll, or
+// Two doubles operated on lane by lane, for the per-sample path: pitch and roll, or
 // the x and y of an acceleration, go through the same operations side by side. SSE2 on x86-64
 // (one instruction for both lanes), two scalars elsewhere. Every lane's result is the scalar IEEE
 // operation's, bit for bit: add, sub, mul, div and sqrt are correctly rounded either way, and

@@ -1,5 +1,5 @@
 // Mounting orientation: how the sensor's axes sit in the housing, and a rotation taught by a
-// level zero-set (issue 12). AN4508 warns that axis signs may need reversing to match the body.
+// level zero-set. AN4508 warns that axis signs may need reversing to match the body.
 //
 //   a_housing = M * a_sensor     M: a signed axis permutation, one of 48: the 24 rotations
 //                                (det M = +1) and the 24 reflections (det M = -1) that a sensor

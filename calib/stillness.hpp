@@ -29,7 +29,7 @@ class StillnessDetector {
 
   // Feeds one reading in g (raw normalized with the nominal sensitivity is fine) taken dt_s
   // after the previous one. Non-finite readings and dt_s <= 0 count as motion.
-  // Inline: the device's pipeline calls it per sample (issue 14).
+  // Inline: the device's pipeline calls it per sample.
   void update(const Eigen::Vector3d& accel_g, double dt_s);
   // update() for a caller whose dt_s is always finite and > 0 (the device's pipeline): the same
   // state changes without the test of dt_s.

@@ -1,4 +1,4 @@
-// Temperature compensation of the raw readings to the calibration temperature (issue 12).
+// Temperature compensation of the raw readings to the calibration temperature.
 //
 // Per raw axis i, with dT = T - reference_temperature_c:
 //   raw_i(T) = (1 + gain_per_c_i * dT) * raw_ref_i + offset_lsb_per_c_i * dT

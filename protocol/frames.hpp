@@ -156,7 +156,7 @@ Result<Emcy> decode_emcy(int node, const CanFrame& frame);
 // The node a frame comes from given its function-code base, or 0 when it is not such a frame.
 int node_of(std::uint32_t base, const CanFrame& frame);
 
-// The per-sample part of the encoders, inline (issue 14).
+// The per-sample part of the encoders, inline.
 namespace detail {
 
 // angle_to_centideg (protocol/scaling.hpp) for every double, its fast path first (frames.cpp has

@@ -45,7 +45,7 @@ struct SimConfig {
   double max_sensitivity_error = 0.05;
   double max_cross_axis = 0.02;
   double max_offset_drift_mg_per_c = 0.0;  // 0: no temperature drift (e.g. 0.5 to enable)
-  // 0: no sensitivity drift; 1e-4 (0.01 %/degC) is the LIS3DH TCSo figure of issue 12.
+  // 0: no sensitivity drift; 1e-4 (0.01 %/degC) is the LIS3DH TCSo figure.
   double max_sensitivity_drift_per_c = 0.0;
 };
 

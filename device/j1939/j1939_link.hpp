@@ -1,4 +1,4 @@
-// The device on SAE J1939 (issue 13): a J1939Node (device/j1939/j1939_node.hpp) on two kernel J1939
+// The device on SAE J1939: a J1939Node (device/j1939/j1939_node.hpp) on two kernel J1939
 // sockets bound to the device's NAME (bus/j1939_socket.hpp: priority 6 for claims, requests,
 // acknowledgements and DM1; priority 3 for SSI2 and SSI), fed from the same pipeline as the
 // CANopen frames (Device::snapshot(): pitch and roll after the CiA 410 offsets, status, alarm

@@ -1,4 +1,4 @@
-// Sensor plausibility (issue 11): a stuck, browned-out, saturated or implausible accelerometer
+// Sensor plausibility: a stuck, browned-out, saturated or implausible accelerometer
 // becomes a sensor fault (status bit 2, EMCY 0x5000 with the fault in manufacturer byte 3)
 // instead of frozen angles with the motion bit. Pure: fed every sample with its time (now_us);
 // no clock, no I/O.

@@ -4,7 +4,7 @@
 //           (the hysteresis counts at most half the limit, so the alarm can always clear)
 // A limit of 0 disables that axis (its bit stays clear).
 //
-// Per sample (issue 14) both axes are compared on two lanes (calib/lanes2.hpp) against the
+// Per sample both axes are compared on two lanes (calib/lanes2.hpp) against the
 // thresholds configure() computes: wants_i = active_i ? |angle_i| < release_i : |angle_i| >=
 // raise_i, with release_i = limit_i - min(hysteresis, limit_i / 2) (the expression of before, once
 // per configuration instead of per sample) and raise_i = limit_i, or NaN for a disabled axis

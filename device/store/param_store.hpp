@@ -1,4 +1,4 @@
-// The power-cut-safe parameter store (SPEC §4 0x1010, issue 5): DeviceConfig in a versioned,
+// The power-cut-safe parameter store (SPEC §4 0x1010): DeviceConfig in a versioned,
 // CRC-checked file, the previous generation kept beside it.
 //
 // File format (v4; v1 files, which lack the CANopen communication settings, v2 files, which lack

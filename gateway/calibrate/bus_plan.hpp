@@ -1,5 +1,5 @@
 // The CAN bus load of a calibration batch (`calibrate --nodes`), and the session settings that
-// keep it under a limit (issue 15: sixteen units on one 250 kbit/s bus at <= 70 %).
+// keep it under a limit (sixteen units on one 250 kbit/s bus at <= 70 %).
 //
 // Per unit, in frames/s (every frame 11-bit, bits from protocol/bus_load.hpp, worst-case
 // stuffing; an 8-byte frame is 135 bits, the 1-byte heartbeat 65):

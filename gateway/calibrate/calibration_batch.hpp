@@ -1,4 +1,4 @@
-// A batch of units on one fixture (issue 15): `calibrate --nodes LIST` runs one Calibration per
+// A batch of units on one fixture: `calibrate --nodes LIST` runs one Calibration per
 // unit, each in its own thread with its own sockets, session, capture and verdict. They share:
 //   - the table: with the sim rig, every unit's rig moves to the next face (or verification
 //     position) only once every unit still running has finished the current one (a barrier); a

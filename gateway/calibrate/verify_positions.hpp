@@ -1,4 +1,4 @@
-// Verification positions (issue 12): after the commit and before the store, the calibrated
+// Verification positions: after the commit and before the store, the calibrated
 // device is placed in orientations the solve did not use and its own calibrated reading (0x2020,
 // undone by the taught rotation) is compared with the orientation. Per position:
 //

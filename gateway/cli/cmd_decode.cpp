@@ -91,17 +91,13 @@ class Decoder {
     if (text.empty()) return;
     LogLine parsed;
     if (!parse_candump_fast(text, parsed)) {
-      const auto slow = protocol::parse_candump_view(text);
-      if (!slow) {
-        if (is_fd_line(text)) {
-          ++other_;
-        } else {
-          if (malformed_ == 0) first_malformed_ = lines_;
-          ++malformed_;
-        }
-        return;
+      if (is_fd_line(text)) {
+        ++other_;
+      } else {
+        if (malformed_ == 0) first_malformed_ = lines_;
+        ++malformed_;
       }
-      parsed = LogLine{{slow->time_us, slow->iface}, slow->frame};
+      return;
     }
     frame(parsed);
   }

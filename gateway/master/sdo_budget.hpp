@@ -1,4 +1,4 @@
-// The SDO budget a calibration batch shares (issue 15: no second of the batch over the bus load
+// The SDO budget a calibration batch shares (no second of the batch over the bus load
 // limit, not only its mean). Every window (s, s + W] of W = window_ms (1 s) must carry
 //
 //   integral of R(t) dt over the window  +  135 bit * (admitted + 3 * units)  <=  limit * W

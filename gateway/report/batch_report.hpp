@@ -1,4 +1,4 @@
-// The end-of-line batch report (issue 15, docs/batch.md): from the per-unit results of one batch
+// The end-of-line batch report (docs/batch.md): from the per-unit results of one batch
 // calibration (each unit's result.json and report.svg, gateway/cli/cmd_calibrate.cpp and report.cpp)
 // three texts for --out: batch.json, a JUnit XML with one test case per unit (the schema
 // Jenkins, GitLab and junitparser read) and an HTML summary with every unit's plot inline.

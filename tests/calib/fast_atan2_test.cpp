@@ -207,7 +207,7 @@ TEST(FastAtan2x2, SpecialInputsInOneLaneGiveLibmsResultsAndLeaveTheOtherLane) {
 
 }  // namespace
 
-// calib/lanes2.hpp's lane helpers of issue 14 and calib/all_finite.hpp against the scalar
+// calib/lanes2.hpp's lane helpers and calib/all_finite.hpp against the scalar
 // definitions they stand for: mask_bits (bit i = the condition in lane i), store_lanes (two
 // scalar stores), trunc_int16x2 (static_cast<std::int32_t> of each lane, its low 16 bits), and
 // all_finite (std::isfinite of every component).

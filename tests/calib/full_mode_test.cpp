@@ -1,5 +1,5 @@
-// Full mode: the branches of compute_tilt_full and FullModeTracker against the requirement of
-// issue 12 (no 0.1 deg rotation moves an angle by more than 1 deg away from the points where
+// Full mode: the branches of compute_tilt_full and FullModeTracker against the requirement
+// (no 0.1 deg rotation moves an angle by more than 1 deg away from the points where
 // branches meet), by a sweep over the whole sphere in 0.05 deg steps; the original rule fails it.
 #include <gtest/gtest.h>
 

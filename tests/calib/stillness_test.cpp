@@ -290,7 +290,7 @@ void against_reference(std::uint64_t seed, int configs, Family config_of, int sa
   }
 }
 
-// The square-free decisions (issue 14) against the reference, six configurations, with NaN
+// The square-free decisions against the reference, six configurations, with NaN
 // samples and zero dt.
 TEST(CalibStillness, DecisionsOnSquaresAreThoseOfTheSquareRoots) {
   int still_samples = 0, changes = 0;

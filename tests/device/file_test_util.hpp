@@ -1,4 +1,5 @@
-// Helpers of the devio tests: a fresh work folder per test and writing fixture files into it.
+// Helpers of the sensor and security tests: a fresh work folder per test and writing fixture
+// files into it.
 #pragma once
 
 #include <gtest/gtest.h>

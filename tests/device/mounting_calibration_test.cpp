@@ -1,4 +1,4 @@
-// Mounting orientation end to end (issue 12): a simulated part fitted in the housing with each
+// Mounting orientation end to end: a simulated part fitted in the housing with each
 // of the 48 mappings, calibrated on the six housing faces (solved in sensor axes), then read by
 // the device pipeline, which must report the housing's tilt.
 //

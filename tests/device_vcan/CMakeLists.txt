@@ -30,7 +30,7 @@ inclino_vcan_unittest(vcan.gateway.calibrate test_calibrate 600)
 inclino_vcan_unittest(vcan.device.faults_can test_faults_can 300)
 inclino_vcan_unittest(vcan.device.flood test_flood 300)
 
-# calibrate --nodes: a batch of units on one fixture (issue 15).
+# calibrate --nodes: a batch of units on one fixture.
 inclino_vcan_unittest(vcan.gateway.calibrate_batch test_calibrate_batch 300)
 # The independent CANopen master (npm canopen, node-canopen) against inclino-device.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/canopen/CMakeLists.txt)

@@ -1,4 +1,4 @@
-"""`inclino-gateway calibrate --nodes` (issue 15): four inclino-device processes on vcan0,
+"""`inclino-gateway calibrate --nodes`: four inclino-device processes on vcan0,
 calibrated together with the sim rig. Each unit's parameters are read back over SDO with the
 python-can client of inclino_test_lib (not the gateway's) and compared with its result.json.
 One unit has another secret (refused at the unlock), one is killed after its first face (the

@@ -170,7 +170,7 @@ class DeviceCanTest(unittest.TestCase):
             (lambda: sdo.read(0x2300, 2), 0x06010001),          # write-only
             (lambda: sdo.write(0x2400, 1, 500, 2), 0x08000022),  # protected, not unlocked
             (lambda: sdo.write(0x1010, 1, 0x65766173), 0x08000022),
-            (lambda: sdo.write(0x2001, 0, 1, 1), 0x08000022),   # angle mode: protected (issue 11)
+            (lambda: sdo.write(0x2001, 0, 1, 1), 0x08000022),   # angle mode: protected
             (lambda: sdo.write_float(0x5F00, 1, 80.0) or sdo.write_float(0x5F00, 2, 80.0),
              0x06090030),                                      # impossible rig orientation
             (lambda: sdo.write(0x1017, 0, 1000, 4), 0x06070012),  # 4 bytes to an UNSIGNED16: too long

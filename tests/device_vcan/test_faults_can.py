@@ -1,4 +1,4 @@
-"""inclino-device when its CAN interface goes away (issue 11, "Faults: CAN"): vcan0 deleted and
+"""inclino-device when its CAN interface goes away: vcan0 deleted and
 created again, or set down and up, while the device runs. The device must reopen it by name
 and send Tilt again; the time from `ip link set vcan0 up` returning to the first Tilt frame seen
 by a fresh socket is printed as a figure (the issue's goal is 1 s; TCG is slow, so the test only

@@ -1,4 +1,4 @@
-"""inclino-device under a CAN flood (issue 11, "Flood"): can-utils' cangen at its highest rate
+"""inclino-device under a CAN flood: can-utils' cangen at its highest rate
 (-g 0, three of them) on vcan0, with junk on the device's SDO request id 0x601 and on NMT 0x000;
 first for 10 s under SCHED_IDLE (the flood takes every cycle the device and the test leave:
 about 20 000 frames/s in the 2-vCPU TCG VM, the most a 1 Mbit/s bus carries with 0-byte

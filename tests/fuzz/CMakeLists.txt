@@ -1,4 +1,4 @@
-# libFuzzer targets (issue 11): one per decoder, parser and request handler, each run by CTest
+# libFuzzer targets: one per decoder, parser and request handler, each run by CTest
 # (label fuzz) on its seed corpus for a bounded number of runs. Only with -DINCLINO_FUZZ=ON and
 # clang; scripts/fuzz configures such a build (build-fuzz-clang/) with ASan and UBSan and
 # -fsanitize=fuzzer-no-link in CMAKE_CXX_FLAGS, so the libraries carry the coverage too.

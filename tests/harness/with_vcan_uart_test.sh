@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# scripts/with-vcan's UART pair (issue 13): in the VM, INCLINO_UART_A and INCLINO_UART_B name
+# scripts/with-vcan's UART pair: in the VM, INCLINO_UART_A and INCLINO_UART_B name
 # the two 16550 ports of the pci-serial-2x card; bytes written on one come out of the other, both
 # ways; the kernel keeps PARENB on them (a pty would refuse it); and, as documented, the link
 # carries bytes, not parity bits: ends set to even and odd parity still pass the bytes unchanged.

@@ -36,7 +36,7 @@ add_test(NAME protocol_gateway_dbc_cli
           $<TARGET_FILE:inclino-gateway>)
 set_tests_properties(protocol_gateway_dbc_cli PROPERTIES LABELS unit)
 
-# J1939 (issue 13): the committed J1939 DBC is exactly `inclino-gateway dbc --j1939`, and
+# J1939: the committed J1939 DBC is exactly `inclino-gateway dbc --j1939`, and
 # canmatrix reads it and decodes the C++ J1939 encoders' payloads (j1939_tool samples).
 add_executable(j1939_tool j1939_tool.cpp)
 set_target_properties(j1939_tool PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)

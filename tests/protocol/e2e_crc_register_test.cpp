@@ -1,4 +1,4 @@
-// e2e_crc_le (the E2E CRC of protocol/e2e.hpp from the 7 data bytes in one register, issue 14)
+// e2e_crc_le (the E2E CRC of protocol/e2e.hpp from the 7 data bytes in one register)
 // and the Tilt frame built with it, against a bit-serial CRC-8/SAE-J1850 written here from the
 // definition (poly x^8 + x^4 + x^3 + x^2 + 1 = 0x1D, init 0xFF, MSB first, no reflection, xorout
 // 0xFF) over (id & 0xFF), (id >> 8) & 0xFF and data[0..6] as e2e.hpp defines the E2E CRC.

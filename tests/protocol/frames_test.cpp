@@ -69,7 +69,7 @@ TEST(ProtoTilt, LayoutAndWorkedExample) {
 }
 
 TEST(ProtoTilt, EncoderClampsCounterAndKeepsEveryStatusBit) {
-  // Bit 7 (older store generation in use) is a status bit since issue 11: all eight pass.
+  // Bit 7 (older store generation in use) is a status bit: all eight pass.
   const CanFrame f = encode_tilt(1, {0, 0, 0xFF, 17});
   EXPECT_EQ(f.data[4], 0xFF);
   EXPECT_EQ(f.data[5], 2);

@@ -95,7 +95,7 @@ TEST(ProtoOdTable, CoversSpecSection4) {
       {0x2100, 13, DataType::kUnsigned32},
       {0x2100, 14, DataType::kUnsigned32},
       {0x2200, 1, DataType::kUnsigned8},
-      // Seed and key: UNSIGNED32 in SPEC §4, 16 bytes since issue 11 (ISO 14229 seed practice).
+      // Seed and key: UNSIGNED32 in SPEC §4, 16 bytes here (ISO 14229 seed practice).
       {0x2300, 1, DataType::kOctetString},
       {0x2300, 2, DataType::kOctetString},
       {0x2300, 3, DataType::kUnsigned8},

@@ -1,4 +1,4 @@
-// Issue 11, "Security holes": each test proves one hole of the device before 4035a16 is closed,
+// Security holes: each test proves that one hole of the device before 4035a16 is closed,
 // on the Device core with an in-memory bus and the time passed in (step(now) is one sample,
 // on_frame(frame, now) one received frame; no sleeps). Each test's first comment line says why
 // it fails on the code before 4035a16.
@@ -531,7 +531,7 @@ TEST_F(SecuritySession, TheRawWindowCountsOnlyTheFramesSent) {
   EXPECT_EQ(i64(report.bytes, 8), w.sum[0]);
 }
 
-// --- the session's bus settings (0x2200:5, :6; issue 15: sixteen units on one 250 kbit/s bus) ---
+// --- the session's bus settings (0x2200:5, :6; sixteen units on one 250 kbit/s bus) ---
 
 // How many of `frames` have CAN-ID `id`.
 std::size_t count_id(std::span<const P::CanFrame> frames, std::uint32_t id) {

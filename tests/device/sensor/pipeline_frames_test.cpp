@@ -1,4 +1,4 @@
-// The Tilt frames of the pipeline (calib::fast_atan2, issue 14) against frames built from the
+// The Tilt frames of the pipeline (calib::fast_atan2) against frames built from the
 // same filtered acceleration with std::atan2 and the SPEC equations (angles.cpp header): on the
 // benchmark's kind of input (a drawn sim part with its exact X, a taught 0.6 deg rotation, the rig
 // sweeping pitch +-20 and roll +-8 deg, noise on) at windows 1, 10 and 100, 3 x 40 000 samples.

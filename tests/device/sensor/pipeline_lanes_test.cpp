@@ -1,4 +1,4 @@
-// The two-lane forms of issue 14 against plain references written from the equations: the tilt
+// The two-lane forms against plain references written from the equations: the tilt
 // alarm (device/sensor/tilt_alarm.hpp) against the per-axis rule, the one-sample window and the horizon
 // clamp of Pipeline::process (device/sensor/pipeline.hpp) against the scalar expressions they replace.
 #include <gtest/gtest.h>

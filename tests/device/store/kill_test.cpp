@@ -1,4 +1,4 @@
-// kill -9 during store, repeated (issue 11): the store hammer (a forked child) writes generation
+// kill -9 during store, repeated: the store hammer (a forked child) writes generation
 // after generation into one file, reporting through a shared page which step of store() it is in,
 // and is killed with SIGKILL at a pseudo-random instant. After each kill the store must load as
 // exactly the generation the hammer's last reported step implies (the one before the store under

@@ -1,5 +1,5 @@
 // The store's generation wrap-around, its fallback report (which case, which EMCY manufacturer
-// bytes) and the phase observer the kill test relies on (issue 11). Every expectation here is
+// bytes) and the phase observer the kill test relies on. Every expectation here is
 // written out by hand from the table at the top of device/store/param_store.hpp and RFC 1982 §3.2
 // (serial number arithmetic, SERIAL_BITS = 64), against files planted with encode_store_file or
 // edited bytes.

@@ -51,8 +51,8 @@ TEST(SdoBudget, AStreamThatSlowedCountsItsFastPartOnly) {
   // Sixteen units' Raw from 50 Hz down to 1 Hz at t = 500 (after their last face): 16 * (135 +
   // 65) = 3200 bit/s from then on. At t = 700 the fullest window holding it is (0, 1000]: 0.5 s *
   // 109040 + 0.2 s * 3200 (to now) + 0.3 s * 3200 (after now) + 6480 reserve = 62600 bit;
-  // floor(112400 / 135) = 832 frames. (Counting the fastest total in the window, as session 10's
-  // budget did, left 488.)
+  // floor(112400 / 135) = 832 frames. (Counting the fastest total in the window, as a budget
+  // without the integration would, leaves 488.)
   SdoBudget b(kLimit);
   for (int u = 0; u < 16; ++u) b.set_streams(u, 6815, 0);
   for (int u = 0; u < 16; ++u) b.set_streams(u, 200, 500);

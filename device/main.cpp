@@ -8,6 +8,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <thread>
+#include <vector>
 
 #include "bus/socketcan.hpp"
 #include "calib/model.hpp"
@@ -22,6 +23,7 @@
 #include "device/sensor/sources.hpp"
 #include "device/canopen/tx_trace.hpp"
 #include "protocol/j1939.hpp"
+#include "protocol/modbus_map.hpp"
 #include "protocol/object_dictionary.hpp"
 #include "sim/sensor.hpp"
 
@@ -157,8 +159,10 @@ int main(int argc, char** argv) {
   app.add_option("--store", store_path, "parameter store file");
   app.add_option("--secret-file", secret_file, "security secret: 16..64 bytes as hex on one line");
   app.add_option("--modbus-rtu", modbus_dev, "serial device for the Modbus RTU slave");
+  std::vector<unsigned> modbus_rates;
+  for (const auto& rate : protocol::kModbusBauds) modbus_rates.push_back(rate.baud);
   app.add_option("--modbus-baud", modbus_baud, "baud rate (default: stored, factory 19200)")
-      ->check(CLI::IsMember({9600u, 19200u, 38400u, 57600u, 115200u}));
+      ->check(CLI::IsMember(modbus_rates));
   app.add_option("--modbus-parity", modbus_parity, "N, E or O (default: stored, factory E)")
       ->check(CLI::IsMember({"N", "E", "O"}));
   app.add_option("--modbus-slave", modbus_slave,

@@ -67,8 +67,8 @@ constexpr std::array kRegisters = std::to_array<ModbusRegister>({
      "Modbus slave address; applied by command 3 (holding 12) or at the next start (store "
      "first)"},
     {RK::kHolding, 1, "baud_rate", RT::kUint16, 1, "", 0x2600, 2, kFromOd,
-     "0 9600, 1 19200, 2 38400, 3 57600, 4 115200 baud; applied by command 3 or at the next "
-     "start"},
+     "0 9600, 1 19200, 2 38400, 3 57600, 4 115200, 5 1200, 6 2400, 7 4800 baud; applied by "
+     "command 3 or at the next start"},
     {RK::kHolding, 2, "parity", RT::kUint16, 1, "", 0x2600, 3, kFromOd,
      "0 none (2 stop bits), 1 even, 2 odd (1 stop bit); applied by command 3 or at the next "
      "start"},
@@ -126,6 +126,18 @@ constexpr std::array kRegisters = std::to_array<ModbusRegister>({
 
 std::span<const ModbusRegister> modbus_registers() {
   return kRegisters;
+}
+
+Result<std::uint32_t> modbus_baud_of_code(std::uint16_t code) {
+  for (const ModbusBaud& b : kModbusBauds)
+    if (b.code == code) return b.baud;
+  return Error::kOutOfRange;
+}
+
+Result<std::uint16_t> modbus_code_of_baud(std::uint32_t baud) {
+  for (const ModbusBaud& b : kModbusBauds)
+    if (b.baud == baud) return b.code;
+  return Error::kOutOfRange;
 }
 
 RegisterLimits register_limits(const ModbusRegister& r) {

@@ -99,6 +99,21 @@ Status check_register_read(RegisterKind kind, std::uint16_t address, std::uint16
 Status check_holding_write(std::uint16_t address, std::span<const std::uint16_t> values,
                            bool unlocked, WordOrder order = WordOrder::kAbcd);
 
+// A Modbus RTU line rate and its code in holding 1 (baud_rate) and 0x2600:2 (modbus_baud).
+struct ModbusBaud {
+  std::uint16_t code;
+  std::uint32_t baud;
+};
+// Every rate the line supports, by code: the common rates first (0 9600 .. 4 115200), then the
+// slow ones (5 1200, 6 2400, 7 4800), so that the codes of the common rates never change. The
+// store keeps the rate itself (modbus_baud in baud); the OD entry and the register carry the code.
+inline constexpr std::array<ModbusBaud, 8> kModbusBauds{
+    {{0, 9600}, {1, 19200}, {2, 38400}, {3, 57600}, {4, 115200}, {5, 1200}, {6, 2400}, {7, 4800}}};
+// The rate of `code`; kOutOfRange for a code without one.
+Result<std::uint32_t> modbus_baud_of_code(std::uint16_t code);
+// The code of `baud`; kOutOfRange for a rate the line does not support.
+Result<std::uint16_t> modbus_code_of_baud(std::uint32_t baud);
+
 // Modbus command register values (holding 12).
 inline constexpr std::uint16_t kModbusCommandStore = 1;    // as 0x1010:1 "save"
 inline constexpr std::uint16_t kModbusCommandRestore = 2;  // as 0x1011:1 "load"

@@ -457,9 +457,9 @@ constexpr std::array kEntries = std::to_array<OdEntry>({
      false, "Highest subindex of the Modbus RTU line settings"},
     {0x2600, 1, "modbus_slave", DT::kUnsigned8, AC::kRw, "", 1, 247, 1, true, true, false, false,
      "Modbus slave address; applied at the next start (store first) or by the Modbus command 3"},
-    {0x2600, 2, "modbus_baud", DT::kUnsigned8, AC::kRw, "", 0, 4, 1, true, true, false, false,
-     "Modbus baud rate: 0 9600, 1 19200, 2 38400, 3 57600, 4 115200; applied at the next start or "
-     "by the Modbus command 3"},
+    {0x2600, 2, "modbus_baud", DT::kUnsigned8, AC::kRw, "", 0, 7, 1, true, true, false, false,
+     "Modbus baud rate: 0 9600, 1 19200, 2 38400, 3 57600, 4 115200, 5 1200, 6 2400, 7 4800; "
+     "applied at the next start or by the Modbus command 3"},
     {0x2600, 3, "modbus_parity", DT::kUnsigned8, AC::kRw, "", 0, 2, 1, true, true, false, false,
      "Modbus parity: 0 none (2 stop bits), 1 even, 2 odd (1 stop bit); applied at the next start "
      "or by the Modbus command 3"},

@@ -139,7 +139,7 @@ struct DeviceConfig {
 
   // Modbus RTU line (applied at the next start).
   std::uint8_t modbus_slave = 1;      // 1..247
-  std::uint32_t modbus_baud = 19200;  // 1200..115200
+  std::uint32_t modbus_baud = 19200;  // one of protocol::kModbusBauds
   Parity modbus_parity = Parity::kEven;
   std::uint8_t modbus_word_order = 0;  // 0x2600:4: 0 ABCD, 1 CDAB
 

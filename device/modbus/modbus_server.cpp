@@ -28,11 +28,6 @@ namespace inclino::device {
 
 namespace P = protocol;
 
-std::uint32_t baud_of_code(std::uint16_t code) {
-  static constexpr std::uint32_t kBauds[] = {9600, 19200, 38400, 57600, 115200};
-  return code < 5 ? kBauds[code] : 0;
-}
-
 namespace {
 
 // Words spanned by the table's registers of `kind` (addresses 0 .. last + its width).
@@ -56,8 +51,10 @@ bool line_dead(int error) {
 }
 
 // An RTU context for the configured line: 8N2 without parity (Modbus over serial line 2.5.1:
-// 11 bits a character), else 8x1; null when libmodbus refuses the settings.
+// 11 bits a character), else 8x1; null when libmodbus refuses the settings or the rate is not
+// one of protocol::kModbusBauds.
 modbus_t* new_context(const std::string& serial_dev, const DeviceConfig& cfg) {
+  if (!P::modbus_code_of_baud(cfg.modbus_baud)) return nullptr;
   const char parity = static_cast<char>(cfg.modbus_parity);
   modbus_t* ctx = modbus_new_rtu(serial_dev.c_str(), static_cast<int>(cfg.modbus_baud), parity, 8,
                                  parity == 'N' ? 2 : 1);

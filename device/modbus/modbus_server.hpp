@@ -104,7 +104,4 @@ class ModbusServer {
   int last_error_ = 0;
 };
 
-// The baud rate of a baud_rate register code (0 9600 .. 4 115200), 0 for an unknown code.
-std::uint32_t baud_of_code(std::uint16_t code);
-
 }  // namespace inclino::device

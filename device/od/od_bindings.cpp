@@ -15,6 +15,7 @@
 #include "device/od/node_state.hpp"
 #include "device/od/od_binding.hpp"
 #include "protocol/frames.hpp"
+#include "protocol/modbus_map.hpp"
 #include "protocol/nmt.hpp"
 #include "sim/rig.hpp"
 
@@ -394,13 +395,17 @@ template <std::atomic<std::uint32_t> Counters::*kCounter>
 P::Result<std::uint32_t> read_counter(const OdCall& c, const P::OdEntry&) {
   return c.state.counters ? (c.state.counters->*kCounter).load() : 0u;
 }
-constexpr std::array<std::uint32_t, 5> kModbusBauds{9600, 19200, 38400, 57600, 115200};
+// The line rate as its code (protocol::kModbusBauds); a rate without a code cannot be in the
+// configuration (config_json and the command line refuse it).
 P::Result<std::uint32_t> read_modbus_baud(const OdCall& c, const P::OdEntry&) {
-  const auto it = std::find(kModbusBauds.begin(), kModbusBauds.end(), c.state.config.modbus_baud);
-  return it == kModbusBauds.end() ? 1u : static_cast<std::uint32_t>(it - kModbusBauds.begin());
+  const auto code = P::modbus_code_of_baud(c.state.config.modbus_baud);
+  if (!code) return Error::kDeviceState;
+  return std::uint32_t{*code};
 }
 P::Status write_modbus_baud(const OdCall& c, const P::OdEntry&, double v, std::uint32_t) {
-  c.state.config.modbus_baud = kModbusBauds.at(static_cast<std::size_t>(v));
+  const auto baud = P::modbus_baud_of_code(static_cast<std::uint16_t>(v));
+  if (!baud) return baud.error();
+  c.state.config.modbus_baud = *baud;
   return P::Ok{};
 }
 P::Result<std::uint32_t> read_modbus_parity(const OdCall& c, const P::OdEntry&) {

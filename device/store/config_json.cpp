@@ -8,6 +8,7 @@
 #include <string_view>
 
 #include "device/od/od_binding.hpp"
+#include "protocol/modbus_map.hpp"
 #include "protocol/object_dictionary.hpp"
 
 namespace inclino::device {
@@ -25,7 +26,6 @@ namespace {
 
 constexpr double kMaxOffsetG = 1.0;       // as the OD's 0x2100 entries: offsets in g
 constexpr double kMaxGainGPerLsb = 0.01;  // gains in g/LSB
-constexpr std::array<std::uint32_t, 8> kBauds{1200, 2400, 4800, 9600, 19200, 38400, 57600, 115200};
 
 struct IntRange {
   const char* name;
@@ -35,6 +35,7 @@ struct IntRange {
 constexpr IntRange kNodeId{"node_id", -1000000, 1000000};  // 1..127 or 255, checked below
 constexpr IntRange kBitTiming{"bit_timing_index", 0, 8};
 constexpr IntRange kSerial{"serial_number", 0, 4294967295LL};
+// The rates of protocol::kModbusBauds span this range; a value inside it is one of them or refused.
 constexpr IntRange kBaud{"modbus_baud", 1200, 115200};
 
 // The keys a v1 store file has; the newer ones take their default when reading v1.
@@ -258,7 +259,7 @@ DeviceConfig config_from_json(const json& j, int version) {
     out_of_range("nmt_startup " + std::to_string(c.nmt_startup) + " is not 0 or 4");
 
   c.modbus_baud = get_int<std::uint32_t>(j, kBaud);
-  if (std::find(kBauds.begin(), kBauds.end(), c.modbus_baud) == kBauds.end()) {
+  if (!protocol::modbus_code_of_baud(c.modbus_baud)) {
     out_of_range("modbus_baud " + std::to_string(c.modbus_baud) + " is not a standard rate");
   }
   const json& parity = field(j, "modbus_parity");

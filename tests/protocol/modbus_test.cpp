@@ -113,6 +113,31 @@ TEST(ProtoModbusMap, HoldingRegistersCarryTheConfiguration) {
   EXPECT_EQ(register_limits(*find_register("parity")).default_value, 1);     // even: 8E1
 }
 
+// The line rates: the usual RS-485 rates 1200..115200 (libmodbus and termios take each), the
+// common five keeping codes 0..4; every code of 0x2600:2's range has one, and the entry's and
+// the register's descriptions name each as "code rate".
+TEST(ProtoModbusMap, BaudRatesAreOneListWithTheOdRange) {
+  const std::set<std::uint32_t> expected{1200, 2400, 4800, 9600, 19200, 38400, 57600, 115200};
+  std::set<std::uint32_t> rates;
+  for (std::uint16_t code = 0; code < kModbusBauds.size(); ++code) {
+    EXPECT_EQ(kModbusBauds[code].code, code);
+    rates.insert(kModbusBauds[code].baud);
+    EXPECT_EQ(*modbus_baud_of_code(code), kModbusBauds[code].baud);
+    EXPECT_EQ(*modbus_code_of_baud(kModbusBauds[code].baud), code);
+    const std::string named = std::to_string(code) + " " + std::to_string(kModbusBauds[code].baud);
+    EXPECT_NE((*find_entry(0x2600, 2))->description.find(named), std::string_view::npos) << named;
+    EXPECT_NE(find_register("baud_rate")->description.find(named), std::string_view::npos) << named;
+  }
+  EXPECT_EQ(rates, expected);
+  EXPECT_EQ(*modbus_baud_of_code(0), 9600u);
+  EXPECT_EQ(*modbus_baud_of_code(4), 115200u);
+  EXPECT_EQ(*modbus_baud_of_code(5), 1200u);
+  EXPECT_EQ((*find_entry(0x2600, 2))->min, 0);
+  EXPECT_EQ((*find_entry(0x2600, 2))->max, static_cast<double>(kModbusBauds.size() - 1));
+  EXPECT_EQ(modbus_baud_of_code(8).error(), Error::kOutOfRange);
+  EXPECT_EQ(modbus_code_of_baud(19201).error(), Error::kOutOfRange);
+}
+
 TEST(ProtoModbusMap, SecurityRegistersAreEightWordOctetStrings) {
   // Issue 11's layout: seed 24..31 (ro), key 32..39 (wo), unlocked 20; 16..19 are gone.
   const ModbusRegister* seed = find_register("security_seed");

@@ -58,11 +58,10 @@ Device::Device(DeviceSetup setup, bus::CanIface* can)
                               s.config.serial_number);
     s.security.emplace(std::move(*setup_.secret), s.config.serial_number);
   }
-  const LssAddress address{
-      static_cast<std::uint32_t>(P::find_entry(0x1018, 1).value()->default_value),
-      static_cast<std::uint32_t>(P::find_entry(0x1018, 2).value()->default_value),
-      static_cast<std::uint32_t>(P::find_entry(0x1018, 3).value()->default_value),
-      s.config.serial_number};
+  const LssAddress address{static_cast<std::uint32_t>(P::od::kVendorId.default_value),
+                           static_cast<std::uint32_t>(P::od::kProductCode.default_value),
+                           static_cast<std::uint32_t>(P::od::kRevision.default_value),
+                           s.config.serial_number};
   lss_.emplace(address, s.config.node_id, s.config.bit_timing_index);
   if (setup_.source) s.pipeline.set_source_mount(setup_.source->mount_mapping());
   s.pipeline.configure(s.config);

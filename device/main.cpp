@@ -347,12 +347,9 @@ int main(int argc, char** argv) {
     jc.preferred_address = cfg.j1939.address;
     jc.ssi2_period_ms = cfg.j1939.ssi2_period_ms;
     jc.ssi_period_ms = cfg.j1939.ssi_period_ms;
-    const auto text = [](std::uint16_t index) {
-      return std::string((*protocol::find_entry(index, 0))->text);
-    };
-    jc.software_id = {text(0x100A)};
+    jc.software_id = {std::string(protocol::od::kSoftwareVersion.entry().text)};
     jc.make = "INC";
-    jc.model = text(0x1008);
+    jc.model = std::string(protocol::od::kDeviceName.entry().text);
     jc.serial = std::to_string(cfg.serial_number);
     jc.unit = "1";
     try {

@@ -44,6 +44,10 @@ struct OdEntry {
   bool stored;           // saved by 0x1010:1 and reloaded at start
   bool node_relative;    // default_value is added to the node ID
   bool pdo_mapped;       // the value is also carried by a TPDO
+  // The parameter file's key of a stored entry kept as its wire value (device/store/config_json),
+  // "" otherwise (not stored, or stored in its own form: the calibration array, the enable bits
+  // of the COB-IDs, the Modbus line in baud and N/E/O).
+  std::string_view store_key;
   std::string_view description;
   std::string_view text = {};  // VISIBLE_STRING entries: the value
 };
@@ -59,6 +63,50 @@ struct OdObject {
 inline constexpr std::uint32_t kStoreSignature = 0x65766173;    // "save", 0x1010:1
 inline constexpr std::uint32_t kRestoreSignature = 0x64616F6C;  // "load", 0x1011:1
 inline constexpr std::uint32_t kDeviceType = 0x0000019A;        // CiA 410 inclinometer
+
+// The flags column of protocol/od_entries.def.
+namespace od_flag {
+enum : unsigned {
+  kNoFlags = 0,
+  kUnlock = 1U << 0,        // OdEntry::needs_unlock
+  kStored = 1U << 1,        // OdEntry::stored
+  kNodeRelative = 1U << 2,  // OdEntry::node_relative
+  kPdoMapped = 1U << 3,     // OdEntry::pdo_mapped
+};
+}  // namespace od_flag
+
+inline constexpr double kU32Max = 4294967295.0;  // the largest UNSIGNED32
+
+// A named entry of the table (protocol::od::kHeartbeatPeriod): its index, subindex, row and
+// factory default, known at compile time, and the table's row itself through entry().
+struct OdHandle {
+  std::uint16_t index;
+  std::uint8_t sub;
+  std::uint16_t row;     // position in od_entries()
+  double default_value;  // as the row's
+  // The table's row.
+  const OdEntry& entry() const;
+  operator const OdEntry&() const { return entry(); }  // NOLINT: a handle names its row
+};
+
+namespace od {
+
+// The row numbers, in the table's order.
+enum class Row : std::uint16_t {
+#define INCLINO_OD(handle, ...) handle,
+#include "protocol/od_entries.def"
+#undef INCLINO_OD
+  kCount
+};
+
+// One handle per entry, named as its row (protocol/od_entries.def).
+#define INCLINO_OD(handle, index, sub, name, type, access, unit, min, max, default_value, ...) \
+  inline constexpr OdHandle handle{index, sub, static_cast<std::uint16_t>(Row::handle),        \
+                                   static_cast<double>(default_value)};
+#include "protocol/od_entries.def"
+#undef INCLINO_OD
+
+}  // namespace od
 
 // Every entry, sorted by index then subindex.
 std::span<const OdEntry> od_entries();

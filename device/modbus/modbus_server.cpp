@@ -275,18 +275,16 @@ void ModbusServer::handle_mei(std::vector<std::uint8_t>& req) {
   if (req[0] != modbus_get_slave(ctx_)) return;
 
   const std::int64_t now = monotonic_now_us();
-  auto u32 = [&](std::uint16_t index, std::uint8_t sub) -> std::uint32_t {
-    const auto e = P::find_entry(index, sub);
-    if (!e) return 0;
-    const auto v = device_.read_entry(**e, now, Channel::kModbus);
+  auto u32 = [&](const P::OdEntry& entry) -> std::uint32_t {
+    const auto v = device_.read_entry(entry, now, Channel::kModbus);
     return v ? *v : 0;
   };
   P::DeviceIdentity identity;
-  identity.product_code = u32(0x1018, 2);
-  identity.revision = u32(0x1018, 3);
-  identity.serial = u32(0x1018, 4);
-  identity.cert_time_s = u32(0x2101, 8);
-  identity.calib_crc = u32(0x2100, 13);
+  identity.product_code = u32(P::od::kProductCode);
+  identity.revision = u32(P::od::kRevision);
+  identity.serial = u32(P::od::kSerialNumber);
+  identity.cert_time_s = u32(P::od::kCertTime);
+  identity.calib_crc = u32(P::od::kCalibCrc);
   const auto objects = P::device_id_objects(identity);
   const auto pdu = P::device_id_response(frame.subspan(1, kTotal - 3), objects);
   if (!pdu) {
@@ -451,20 +449,18 @@ void ModbusServer::handle(const std::uint8_t* req, int length) {
     std::uint32_t data =
         P::word_count(r.type) == 2 ? P::words_to_u32(values[i], values[i + 1], order) : values[i];
     i += P::word_count(r.type);
-    std::uint16_t index = r.od_index;
-    std::uint8_t sub = r.od_sub;
-    if (index == 0 && data == P::kModbusCommandApplyLine) {
+    if (r.od_index == 0 && data == P::kModbusCommandApplyLine) {
       apply_line = true;  // after the other writes and the reply
       continue;
     }
-    if (index == 0) {
+    if (r.od_index == 0) {
       // The command register: as 0x1010:1 "save" or 0x1011:1 "load".
       const bool store = data == P::kModbusCommandStore;
-      index = store ? 0x1010 : 0x1011;
-      sub = 1;
-      data = store ? P::kStoreSignature : P::kRestoreSignature;
+      const P::OdEntry& command = store ? P::od::kStoreParameters : P::od::kRestoreDefaults;
+      writes.emplace_back(&command, store ? P::kStoreSignature : P::kRestoreSignature);
+      continue;
     }
-    const auto e = P::find_entry(index, sub);
+    const auto e = P::find_entry(r.od_index, r.od_sub);
     if (!e) return exception(P::Error::kGeneral);
     writes.emplace_back(*e, data);
   }

@@ -437,185 +437,191 @@ P::Status write_rig(const OdCall& c, const P::OdEntry& e, double v, std::uint32_
   return P::Ok{};
 }
 
-// Shorthands for the table below. The general one: storage, hooks, store key.
-OdBinding bind(std::uint16_t i, std::uint8_t s, std::optional<OdField> f, OdReadHook r,
-               OdWriteHook w, std::string_view key) {
+// Shorthands for the table below. The general one: storage and hooks; the store key is the
+// entry's (protocol/od_entries.def).
+OdBinding binding(const P::OdHandle& h, std::optional<OdField> f, OdReadHook r, OdWriteHook w) {
   OdBinding b{};
-  b.index = i;
-  b.sub = s;
+  b.index = h.index;
+  b.sub = h.sub;
   b.field = f;
   b.read = r;
   b.write = w;
-  b.store_key = key;
+  b.store_key = h.entry().store_key;
   return b;
 }
-OdBinding field(std::uint16_t i, std::uint8_t s, OdField f, std::string_view key) {
-  return bind(i, s, f, nullptr, nullptr, key);
+OdBinding field(const P::OdHandle& h, OdField f) {
+  return binding(h, f, nullptr, nullptr);
 }
-OdBinding hook(std::uint16_t i, std::uint8_t s, OdReadHook r, OdWriteHook w = nullptr) {
-  return bind(i, s, std::nullopt, r, w, {});
+OdBinding hook(const P::OdHandle& h, OdReadHook r, OdWriteHook w = nullptr) {
+  return binding(h, std::nullopt, r, w);
 }
 // An OCTET_STRING entry.
-OdBinding bytes(std::uint16_t i, std::uint8_t s, OdReadBytesHook r, OdWriteBytesHook w = nullptr) {
-  OdBinding b = bind(i, s, std::nullopt, nullptr, nullptr, {});
+OdBinding bytes(const P::OdHandle& h, OdReadBytesHook r, OdWriteBytesHook w = nullptr) {
+  OdBinding b = binding(h, std::nullopt, nullptr, nullptr);
   b.read_bytes = r;
   b.write_bytes = w;
   return b;
 }
 // A stored text (a writable VISIBLE_STRING).
-OdBinding text(std::uint16_t i, std::uint8_t s, OdText f, std::string_view key) {
-  OdBinding b = bind(i, s, std::nullopt, nullptr, nullptr, key);
+OdBinding text(const P::OdHandle& h, OdText f) {
+  OdBinding b = binding(h, std::nullopt, nullptr, nullptr);
   b.text = f;
   return b;
 }
 // A stored field whose writes a hook checks first.
-OdBinding checked(std::uint16_t i, std::uint8_t s, OdField f, OdWriteHook w, std::string_view key) {
-  return bind(i, s, f, nullptr, w, key);
+OdBinding checked(const P::OdHandle& h, OdField f, OdWriteHook w) {
+  return binding(h, f, nullptr, w);
 }
 
+// The communication parameter entries of one TPDO (0x1800 + n, subindexes 1, 2, 3, 5, 6).
+struct TpdoHandles {
+  P::OdHandle cob_id, transmission_type, inhibit_time, period, sync_start;
+};
+
 template <std::size_t kTpdo>
-void tpdo_bindings(std::vector<OdBinding>& t, std::string_view name, std::string_view period_key,
-                   std::string_view type_key, std::string_view inhibit_key,
-                   std::string_view sync_key) {
-  const auto i = static_cast<std::uint16_t>(0x1800 + kTpdo);
-  t.push_back(bind(i, 1, INCLINO_FIELD(tpdo[kTpdo].enabled), read_tpdo_cob_id<kTpdo>,
-                   write_tpdo_cob_id<kTpdo>, {}));
-  t.push_back(checked(i, 2, INCLINO_FIELD(tpdo[kTpdo].transmission_type),
-                      write_transmission_type<kTpdo>, type_key));
+void tpdo_bindings(std::vector<OdBinding>& t, const TpdoHandles& h) {
+  t.push_back(binding(h.cob_id, INCLINO_FIELD(tpdo[kTpdo].enabled), read_tpdo_cob_id<kTpdo>,
+                      write_tpdo_cob_id<kTpdo>));
+  t.push_back(checked(h.transmission_type, INCLINO_FIELD(tpdo[kTpdo].transmission_type),
+                      write_transmission_type<kTpdo>));
   t.push_back(
-      checked(i, 3, INCLINO_FIELD(tpdo[kTpdo].inhibit_100us), write_inhibit<kTpdo>, inhibit_key));
-  t.push_back(field(i, 5, INCLINO_FIELD(tpdo[kTpdo].event_timer_ms), period_key));
+      checked(h.inhibit_time, INCLINO_FIELD(tpdo[kTpdo].inhibit_100us), write_inhibit<kTpdo>));
+  t.push_back(field(h.period, INCLINO_FIELD(tpdo[kTpdo].event_timer_ms)));
   t.push_back(
-      checked(i, 6, INCLINO_FIELD(tpdo[kTpdo].sync_start), write_sync_start<kTpdo>, sync_key));
-  (void)name;
+      checked(h.sync_start, INCLINO_FIELD(tpdo[kTpdo].sync_start), write_sync_start<kTpdo>));
 }
 
 std::vector<OdBinding> make_bindings() {
   std::vector<OdBinding> t;
-  t.push_back(hook(0x1001, 0, read_error_register));
-  t.push_back(hook(0x1003, 0, read_error_history, write_error_count));
-  for (std::uint8_t k = 1; k <= 8; ++k) t.push_back(hook(0x1003, k, read_error_history));
-  t.push_back(checked(0x1005, 0, INCLINO_FIELD(sync_cob_id), write_sync_cob_id, "sync_cob_id"));
-  t.push_back(hook(0x1010, 1, nullptr, write_store));
-  t.push_back(hook(0x1011, 1, nullptr, write_restore));
+  t.push_back(hook(P::od::kErrorRegister, read_error_register));
+  t.push_back(hook(P::od::kErrorCount, read_error_history, write_error_count));
+  for (const P::OdHandle& h :
+       {P::od::kErrorHistory1, P::od::kErrorHistory2, P::od::kErrorHistory3, P::od::kErrorHistory4,
+        P::od::kErrorHistory5, P::od::kErrorHistory6, P::od::kErrorHistory7, P::od::kErrorHistory8})
+    t.push_back(hook(h, read_error_history));
+  t.push_back(checked(P::od::kSyncCobId, INCLINO_FIELD(sync_cob_id), write_sync_cob_id));
+  t.push_back(hook(P::od::kStoreParameters, nullptr, write_store));
+  t.push_back(hook(P::od::kRestoreDefaults, nullptr, write_restore));
   t.push_back(
-      bind(0x1014, 0, INCLINO_FIELD(emcy_enabled), read_emcy_cob_id, write_emcy_cob_id, {}));
-  t.push_back(field(0x1015, 0, INCLINO_FIELD(emcy_inhibit_100us), "emcy_inhibit_100us"));
-  t.push_back(field(0x1017, 0, INCLINO_FIELD(heartbeat_ms), "heartbeat_ms"));
-  t.push_back(hook(0x1018, 4, read_serial));
-  t.push_back(hook(0x1200, 1, read_node_relative));
-  t.push_back(hook(0x1200, 2, read_node_relative));
-  tpdo_bindings<kTpdoTilt>(t, "tilt", "tilt_period_ms", "tilt_transmission_type",
-                           "tilt_inhibit_100us", "tilt_sync_start");
-  tpdo_bindings<kTpdoAccel>(t, "accel", "accel_period_ms", "accel_transmission_type",
-                            "accel_inhibit_100us", "accel_sync_start");
-  tpdo_bindings<kTpdoRaw>(t, "raw", "raw_period_ms", "raw_transmission_type", "raw_inhibit_100us",
-                          "raw_sync_start");
-  tpdo_bindings<kTpdoAlarm>(t, "alarm", "alarm_period_ms", "alarm_transmission_type",
-                            "alarm_inhibit_100us", "alarm_sync_start");
-  t.push_back(checked(0x1F80, 0, INCLINO_FIELD(nmt_startup), write_nmt_startup, "nmt_startup"));
-  t.push_back(field(0x2001, 0, INCLINO_FIELD(angle_mode), "angle_mode"));
-  t.push_back(field(0x2002, 0, INCLINO_FIELD(filter_window), "filter_window"));
-  t.push_back(hook(0x2010, 0, read_status));
-  t.push_back(hook(0x2011, 1, read_tilt_counter));
-  t.push_back(hook(0x2011, 3, read_tilt_crc));
-  t.push_back(hook(0x2012, 1, read_alarm_counter));
-  t.push_back(hook(0x2012, 3, read_alarm_crc));
-  t.push_back(hook(0x2013, 0, read_alarm_bits));
-  t.push_back(hook(0x2014, 1, read_alarm_pitch));
-  t.push_back(hook(0x2014, 2, read_alarm_roll));
-  t.push_back(hook(0x2020, 1, read_accel<0>));
-  t.push_back(hook(0x2020, 2, read_accel<1>));
-  t.push_back(hook(0x2020, 3, read_accel<2>));
-  t.push_back(hook(0x2020, 4, read_temperature));
-  t.push_back(hook(0x2021, 1, read_raw<0>));
-  t.push_back(hook(0x2021, 2, read_raw<1>));
-  t.push_back(hook(0x2021, 3, read_raw<2>));
-  t.push_back(hook(0x2021, 4, read_raw_counter));
-  t.push_back(hook(0x2021, 5, read_raw_crc));
-  t.push_back(hook(0x2022, 1, read_pitch_float));
-  t.push_back(hook(0x2022, 2, read_roll_float));
-  t.push_back(hook(0x2023, 0, read_sample_counter));
-  for (std::uint8_t k = 1; k <= 12; ++k)
-    t.push_back(hook(0x2100, k, read_calibration, write_calibration));
-  t.push_back(hook(0x2100, 13, read_calib_crc));
-  t.push_back(hook(0x2100, 14, nullptr, write_commit));
-  t.push_back(field(0x2101, 1, INCLINO_FIELD(certificate.sigma_mdeg), "cert_sigma_mdeg"));
-  t.push_back(field(0x2101, 2, INCLINO_FIELD(certificate.p95_mdeg), "cert_p95_mdeg"));
-  t.push_back(field(0x2101, 3, INCLINO_FIELD(certificate.p95_high_mdeg), "cert_p95_high_mdeg"));
-  t.push_back(field(0x2101, 4, INCLINO_FIELD(certificate.fixture_tolerance_mdeg),
-                    "cert_fixture_tolerance_mdeg"));
-  t.push_back(field(0x2101, 5, INCLINO_FIELD(certificate.placement_mdeg), "cert_placement_mdeg"));
+      binding(P::od::kEmcyCobId, INCLINO_FIELD(emcy_enabled), read_emcy_cob_id, write_emcy_cob_id));
+  t.push_back(field(P::od::kEmcyInhibitTime, INCLINO_FIELD(emcy_inhibit_100us)));
+  t.push_back(field(P::od::kHeartbeatPeriod, INCLINO_FIELD(heartbeat_ms)));
+  t.push_back(hook(P::od::kSerialNumber, read_serial));
+  t.push_back(hook(P::od::kSdoRxCobId, read_node_relative));
+  t.push_back(hook(P::od::kSdoTxCobId, read_node_relative));
+  tpdo_bindings<kTpdoTilt>(t, {P::od::kTiltCobId, P::od::kTiltTransmissionType,
+                               P::od::kTiltInhibitTime, P::od::kTiltPeriod, P::od::kTiltSyncStart});
+  tpdo_bindings<kTpdoAccel>(
+      t, {P::od::kAccelCobId, P::od::kAccelTransmissionType, P::od::kAccelInhibitTime,
+          P::od::kAccelPeriod, P::od::kAccelSyncStart});
+  tpdo_bindings<kTpdoRaw>(t, {P::od::kRawCobId, P::od::kRawTransmissionType, P::od::kRawInhibitTime,
+                              P::od::kRawPeriod, P::od::kRawSyncStart});
+  tpdo_bindings<kTpdoAlarm>(
+      t, {P::od::kAlarmCobId, P::od::kAlarmTransmissionType, P::od::kAlarmInhibitTime,
+          P::od::kAlarmPeriod, P::od::kAlarmSyncStart});
+  t.push_back(checked(P::od::kNmtStartup, INCLINO_FIELD(nmt_startup), write_nmt_startup));
+  t.push_back(field(P::od::kAngleMode, INCLINO_FIELD(angle_mode)));
+  t.push_back(field(P::od::kFilterWindow, INCLINO_FIELD(filter_window)));
+  t.push_back(hook(P::od::kStatus, read_status));
+  t.push_back(hook(P::od::kTiltCounter, read_tilt_counter));
+  t.push_back(hook(P::od::kTiltCrc, read_tilt_crc));
+  t.push_back(hook(P::od::kAlarmCounter, read_alarm_counter));
+  t.push_back(hook(P::od::kAlarmCrc, read_alarm_crc));
+  t.push_back(hook(P::od::kAlarmBits, read_alarm_bits));
+  t.push_back(hook(P::od::kAlarmPitch, read_alarm_pitch));
+  t.push_back(hook(P::od::kAlarmRoll, read_alarm_roll));
+  t.push_back(hook(P::od::kAx1, read_accel<0>));
+  t.push_back(hook(P::od::kAy1, read_accel<1>));
+  t.push_back(hook(P::od::kAz1, read_accel<2>));
+  t.push_back(hook(P::od::kTemperature, read_temperature));
+  t.push_back(hook(P::od::kRawAx, read_raw<0>));
+  t.push_back(hook(P::od::kRawAy, read_raw<1>));
+  t.push_back(hook(P::od::kRawAz, read_raw<2>));
+  t.push_back(hook(P::od::kRawCounter, read_raw_counter));
+  t.push_back(hook(P::od::kRawCrc, read_raw_crc));
+  t.push_back(hook(P::od::kPitchFloat, read_pitch_float));
+  t.push_back(hook(P::od::kRollFloat, read_roll_float));
+  t.push_back(hook(P::od::kSampleCounter, read_sample_counter));
+  for (const P::OdHandle& h :
+       {P::od::kCalibAcc10, P::od::kCalibAcc11, P::od::kCalibAcc12, P::od::kCalibAcc13,
+        P::od::kCalibAcc20, P::od::kCalibAcc21, P::od::kCalibAcc22, P::od::kCalibAcc23,
+        P::od::kCalibAcc30, P::od::kCalibAcc31, P::od::kCalibAcc32, P::od::kCalibAcc33})
+    t.push_back(hook(h, read_calibration, write_calibration));
+  t.push_back(hook(P::od::kCalibCrc, read_calib_crc));
+  t.push_back(hook(P::od::kCalibCommit, nullptr, write_commit));
+  t.push_back(field(P::od::kCertSigma, INCLINO_FIELD(certificate.sigma_mdeg)));
+  t.push_back(field(P::od::kCertP95, INCLINO_FIELD(certificate.p95_mdeg)));
+  t.push_back(field(P::od::kCertP95High, INCLINO_FIELD(certificate.p95_high_mdeg)));
   t.push_back(
-      field(0x2101, 6, INCLINO_FIELD(certificate.verify_error_mdeg), "cert_verify_error_mdeg"));
-  t.push_back(field(0x2101, 7, INCLINO_FIELD(certificate.calib_crc), "cert_calib_crc"));
-  t.push_back(field(0x2101, 8, INCLINO_FIELD(certificate.time_s), "cert_time"));
-  t.push_back(
-      field(0x2101, 9, INCLINO_FIELD(certificate.temperature_cdegc), "cert_temperature_cdegc"));
-  t.push_back(
-      field(0x2101, 10, INCLINO_FIELD(certificate.residual_rms_ug), "cert_residual_rms_ug"));
-  t.push_back(
-      field(0x2101, 11, INCLINO_FIELD(certificate.residual_max_ug), "cert_residual_max_ug"));
-  t.push_back(field(0x2101, 12, INCLINO_FIELD(certificate.capture_crc), "cert_capture_crc"));
-  t.push_back(text(0x2101, 13, INCLINO_TEXT(certificate.gateway_version), "cert_gateway_version"));
-  t.push_back(text(0x2101, 14, INCLINO_TEXT(certificate.station), "cert_station"));
-  t.push_back(text(0x2101, 15, INCLINO_TEXT(certificate.operator_name), "cert_operator"));
-  t.push_back(field(0x2102, 1, INCLINO_FIELD(thermal.reference_cdegc), "tc_reference_cdegc"));
-  t.push_back(field(0x2102, 2, INCLINO_FIELD(thermal.offset_ulsb_per_c[0]), "tc_offset_x"));
-  t.push_back(field(0x2102, 3, INCLINO_FIELD(thermal.offset_ulsb_per_c[1]), "tc_offset_y"));
-  t.push_back(field(0x2102, 4, INCLINO_FIELD(thermal.offset_ulsb_per_c[2]), "tc_offset_z"));
-  t.push_back(field(0x2102, 5, INCLINO_FIELD(thermal.gain_ppb_per_c[0]), "tc_gain_x"));
-  t.push_back(field(0x2102, 6, INCLINO_FIELD(thermal.gain_ppb_per_c[1]), "tc_gain_y"));
-  t.push_back(field(0x2102, 7, INCLINO_FIELD(thermal.gain_ppb_per_c[2]), "tc_gain_z"));
-  t.push_back(field(0x2103, 1, INCLINO_FIELD(mounting.mapping), "mount_mapping"));
-  t.push_back(hook(0x2103, 2, nullptr, write_mount_teach));
-  t.push_back(field(0x2103, 3, INCLINO_FIELD(mounting.rotation_urad[0]), "mount_rotation_x"));
-  t.push_back(field(0x2103, 4, INCLINO_FIELD(mounting.rotation_urad[1]), "mount_rotation_y"));
-  t.push_back(field(0x2103, 5, INCLINO_FIELD(mounting.rotation_urad[2]), "mount_rotation_z"));
-  t.push_back(hook(0x2103, 6, read_mount_effective));
-  t.push_back(hook(0x2200, 1, read_session, write_session));
-  t.push_back(hook(0x2200, 2, read_token, write_token));
-  t.push_back(hook(0x2200, 3, nullptr, write_window_close));
-  t.push_back(bytes(0x2200, 4, read_window));
-  t.push_back(hook(0x2200, 5, read_raw_divider, write_raw_divider));
-  t.push_back(hook(0x2200, 6, read_quiet, write_quiet));
-  t.push_back(bytes(0x2300, 1, read_seed));
-  t.push_back(bytes(0x2300, 2, nullptr, write_key));
-  t.push_back(hook(0x2300, 3, read_unlocked, write_relock));
-  t.push_back(field(0x2400, 1, INCLINO_FIELD(alarm_pitch_limit_cdeg), "alarm_pitch_limit_cdeg"));
-  t.push_back(field(0x2400, 2, INCLINO_FIELD(alarm_roll_limit_cdeg), "alarm_roll_limit_cdeg"));
-  t.push_back(field(0x2400, 3, INCLINO_FIELD(alarm_hysteresis_cdeg), "alarm_hysteresis_cdeg"));
-  t.push_back(field(0x2400, 4, INCLINO_FIELD(alarm_debounce_ms), "alarm_debounce_ms"));
-  t.push_back(field(0x2400, 5, INCLINO_FIELD(alarm_enable), "alarm_enable"));
-  t.push_back(hook(0x2500, 1, read_counter<&Counters::rx_malformed>));
-  t.push_back(hook(0x2500, 2, read_counter<&Counters::sdo_aborts>));
-  t.push_back(hook(0x2500, 3, read_counter<&Counters::tx_errors>));
-  t.push_back(hook(0x2500, 4, read_counter<&Counters::modbus_exceptions>));
-  t.push_back(hook(0x2500, 5, read_counter<&Counters::store_failures>));
-  t.push_back(hook(0x2500, 6, read_counter<&Counters::bad_keys>));
-  t.push_back(hook(0x2500, 7, read_volatile_count));
-  t.push_back(field(0x2600, 1, INCLINO_FIELD(modbus_slave), "modbus_slave"));
-  t.push_back(hook(0x2600, 2, read_modbus_baud, write_modbus_baud));
-  t.push_back(hook(0x2600, 3, read_modbus_parity, write_modbus_parity));
-  t.push_back(field(0x2600, 4, INCLINO_FIELD(modbus_word_order), "modbus_word_order"));
-  t.push_back(field(0x2700, 1, INCLINO_FIELD(j1939.protocol), "j1939_protocol"));
-  t.push_back(field(0x2700, 2, INCLINO_FIELD(j1939.address), "j1939_address"));
-  t.push_back(field(0x2700, 3, INCLINO_FIELD(j1939.name_low), "j1939_name_low"));
-  t.push_back(field(0x2700, 4, INCLINO_FIELD(j1939.name_high), "j1939_name_high"));
-  t.push_back(field(0x2700, 5, INCLINO_FIELD(j1939.ssi2_period_ms), "j1939_ssi2_period_ms"));
-  t.push_back(field(0x2700, 6, INCLINO_FIELD(j1939.ssi_period_ms), "j1939_ssi_period_ms"));
-  t.push_back(hook(0x2700, 7, read_j1939_address));
-  for (std::uint8_t k = 1; k <= 3; ++k) t.push_back(hook(0x5F00, k, read_rig, write_rig));
-  t.push_back(hook(0x6010, 0, read_pitch));
-  t.push_back(field(0x6011, 0, INCLINO_FIELD(pitch_operating), "pitch_operating"));
-  t.push_back(hook(0x6012, 0, read_pitch_preset, write_pitch_preset));
-  t.push_back(field(0x6013, 0, INCLINO_FIELD(pitch_offset_cdeg), "pitch_offset_cdeg"));
-  t.push_back(field(0x6014, 0, INCLINO_FIELD(pitch_diff_offset_cdeg), "pitch_diff_offset_cdeg"));
-  t.push_back(hook(0x6020, 0, read_roll));
-  t.push_back(field(0x6021, 0, INCLINO_FIELD(roll_operating), "roll_operating"));
-  t.push_back(hook(0x6022, 0, read_roll_preset, write_roll_preset));
-  t.push_back(field(0x6023, 0, INCLINO_FIELD(roll_offset_cdeg), "roll_offset_cdeg"));
-  t.push_back(field(0x6024, 0, INCLINO_FIELD(roll_diff_offset_cdeg), "roll_diff_offset_cdeg"));
+      field(P::od::kCertFixtureTolerance, INCLINO_FIELD(certificate.fixture_tolerance_mdeg)));
+  t.push_back(field(P::od::kCertPlacement, INCLINO_FIELD(certificate.placement_mdeg)));
+  t.push_back(field(P::od::kCertVerifyError, INCLINO_FIELD(certificate.verify_error_mdeg)));
+  t.push_back(field(P::od::kCertCalibCrc, INCLINO_FIELD(certificate.calib_crc)));
+  t.push_back(field(P::od::kCertTime, INCLINO_FIELD(certificate.time_s)));
+  t.push_back(field(P::od::kCertTemperature, INCLINO_FIELD(certificate.temperature_cdegc)));
+  t.push_back(field(P::od::kCertResidualRms, INCLINO_FIELD(certificate.residual_rms_ug)));
+  t.push_back(field(P::od::kCertResidualMax, INCLINO_FIELD(certificate.residual_max_ug)));
+  t.push_back(field(P::od::kCertCaptureCrc, INCLINO_FIELD(certificate.capture_crc)));
+  t.push_back(text(P::od::kCertGatewayVersion, INCLINO_TEXT(certificate.gateway_version)));
+  t.push_back(text(P::od::kCertStation, INCLINO_TEXT(certificate.station)));
+  t.push_back(text(P::od::kCertOperator, INCLINO_TEXT(certificate.operator_name)));
+  t.push_back(field(P::od::kTcReference, INCLINO_FIELD(thermal.reference_cdegc)));
+  t.push_back(field(P::od::kTcOffsetX, INCLINO_FIELD(thermal.offset_ulsb_per_c[0])));
+  t.push_back(field(P::od::kTcOffsetY, INCLINO_FIELD(thermal.offset_ulsb_per_c[1])));
+  t.push_back(field(P::od::kTcOffsetZ, INCLINO_FIELD(thermal.offset_ulsb_per_c[2])));
+  t.push_back(field(P::od::kTcGainX, INCLINO_FIELD(thermal.gain_ppb_per_c[0])));
+  t.push_back(field(P::od::kTcGainY, INCLINO_FIELD(thermal.gain_ppb_per_c[1])));
+  t.push_back(field(P::od::kTcGainZ, INCLINO_FIELD(thermal.gain_ppb_per_c[2])));
+  t.push_back(field(P::od::kMountMapping, INCLINO_FIELD(mounting.mapping)));
+  t.push_back(hook(P::od::kMountTeach, nullptr, write_mount_teach));
+  t.push_back(field(P::od::kMountRotationX, INCLINO_FIELD(mounting.rotation_urad[0])));
+  t.push_back(field(P::od::kMountRotationY, INCLINO_FIELD(mounting.rotation_urad[1])));
+  t.push_back(field(P::od::kMountRotationZ, INCLINO_FIELD(mounting.rotation_urad[2])));
+  t.push_back(hook(P::od::kMountEffective, read_mount_effective));
+  t.push_back(hook(P::od::kCalibSession, read_session, write_session));
+  t.push_back(hook(P::od::kSessionToken, read_token, write_token));
+  t.push_back(hook(P::od::kRawWindowClose, nullptr, write_window_close));
+  t.push_back(bytes(P::od::kRawWindow, read_window));
+  t.push_back(hook(P::od::kSessionRawDivider, read_raw_divider, write_raw_divider));
+  t.push_back(hook(P::od::kSessionQuiet, read_quiet, write_quiet));
+  t.push_back(bytes(P::od::kSecuritySeed, read_seed));
+  t.push_back(bytes(P::od::kSecurityKey, nullptr, write_key));
+  t.push_back(hook(P::od::kSecurityUnlocked, read_unlocked, write_relock));
+  t.push_back(field(P::od::kAlarmPitchLimit, INCLINO_FIELD(alarm_pitch_limit_cdeg)));
+  t.push_back(field(P::od::kAlarmRollLimit, INCLINO_FIELD(alarm_roll_limit_cdeg)));
+  t.push_back(field(P::od::kAlarmHysteresis, INCLINO_FIELD(alarm_hysteresis_cdeg)));
+  t.push_back(field(P::od::kAlarmDebounce, INCLINO_FIELD(alarm_debounce_ms)));
+  t.push_back(field(P::od::kAlarmEnable, INCLINO_FIELD(alarm_enable)));
+  t.push_back(hook(P::od::kDiagRxMalformed, read_counter<&Counters::rx_malformed>));
+  t.push_back(hook(P::od::kDiagSdoAborts, read_counter<&Counters::sdo_aborts>));
+  t.push_back(hook(P::od::kDiagTxErrors, read_counter<&Counters::tx_errors>));
+  t.push_back(hook(P::od::kDiagModbusExceptions, read_counter<&Counters::modbus_exceptions>));
+  t.push_back(hook(P::od::kDiagStoreFailures, read_counter<&Counters::store_failures>));
+  t.push_back(hook(P::od::kDiagBadKeys, read_counter<&Counters::bad_keys>));
+  t.push_back(hook(P::od::kDiagVolatileSettings, read_volatile_count));
+  t.push_back(field(P::od::kModbusSlave, INCLINO_FIELD(modbus_slave)));
+  t.push_back(hook(P::od::kModbusBaud, read_modbus_baud, write_modbus_baud));
+  t.push_back(hook(P::od::kModbusParity, read_modbus_parity, write_modbus_parity));
+  t.push_back(field(P::od::kModbusWordOrder, INCLINO_FIELD(modbus_word_order)));
+  t.push_back(field(P::od::kJ1939Protocol, INCLINO_FIELD(j1939.protocol)));
+  t.push_back(field(P::od::kJ1939Address, INCLINO_FIELD(j1939.address)));
+  t.push_back(field(P::od::kJ1939NameLow, INCLINO_FIELD(j1939.name_low)));
+  t.push_back(field(P::od::kJ1939NameHigh, INCLINO_FIELD(j1939.name_high)));
+  t.push_back(field(P::od::kJ1939Ssi2Period, INCLINO_FIELD(j1939.ssi2_period_ms)));
+  t.push_back(field(P::od::kJ1939SsiPeriod, INCLINO_FIELD(j1939.ssi_period_ms)));
+  t.push_back(hook(P::od::kJ1939ClaimedAddress, read_j1939_address));
+  for (const P::OdHandle& h : {P::od::kRigPitch, P::od::kRigRoll, P::od::kRigTemperature})
+    t.push_back(hook(h, read_rig, write_rig));
+  t.push_back(hook(P::od::kPitch, read_pitch));
+  t.push_back(field(P::od::kPitchOperating, INCLINO_FIELD(pitch_operating)));
+  t.push_back(hook(P::od::kPitchPreset, read_pitch_preset, write_pitch_preset));
+  t.push_back(field(P::od::kPitchOffset, INCLINO_FIELD(pitch_offset_cdeg)));
+  t.push_back(field(P::od::kPitchDiffOffset, INCLINO_FIELD(pitch_diff_offset_cdeg)));
+  t.push_back(hook(P::od::kRoll, read_roll));
+  t.push_back(field(P::od::kRollOperating, INCLINO_FIELD(roll_operating)));
+  t.push_back(hook(P::od::kRollPreset, read_roll_preset, write_roll_preset));
+  t.push_back(field(P::od::kRollOffset, INCLINO_FIELD(roll_offset_cdeg)));
+  t.push_back(field(P::od::kRollDiffOffset, INCLINO_FIELD(roll_diff_offset_cdeg)));
   return t;
 }
 

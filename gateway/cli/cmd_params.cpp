@@ -187,12 +187,12 @@ void add_params_command(CLI::App& app, int& exit_code) {
       }
     }
     bool ok = sdo.write(*e, o->value);
-    if (ok && o->store) ok = sdo.write(0x1010, 1, P::kStoreSignature, 4);
+    if (ok && o->store) ok = sdo.write(P::od::kStoreParameters, P::kStoreSignature);
     if (!ok) {
       std::fprintf(stderr, "params: %s\n", sdo.failure().text.c_str());
       exit_code = sdo.failure().error == P::Error::kAborted ? kExitFailed : kExitBus;
     }
-    sdo.write(0x2300, 3, 0, 1);  // relock
+    sdo.write(P::od::kSecurityUnlocked, 0);  // relock
   });
 
   auto* reset = params->add_subcommand("reset", "Restore factory defaults (0x1011) and store");
@@ -205,12 +205,13 @@ void add_params_command(CLI::App& app, int& exit_code) {
     if (!bus) return void(exit_code = kExitBus);
     bus->set_filters({{0x580u + static_cast<unsigned>(o->node), 0x7FF}});
     SdoClient sdo(*bus, o->node);
-    const bool ok = sdo.unlock(secret->bytes()) && sdo.write(0x1011, 1, P::kRestoreSignature, 4);
+    const bool ok =
+        sdo.unlock(secret->bytes()) && sdo.write(P::od::kRestoreDefaults, P::kRestoreSignature);
     if (!ok) {
       std::fprintf(stderr, "params: %s\n", sdo.failure().text.c_str());
       exit_code = kExitFailed;
     }
-    sdo.write(0x2300, 3, 0, 1);  // relock
+    sdo.write(P::od::kSecurityUnlocked, 0);  // relock
   });
 }
 

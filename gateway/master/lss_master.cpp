@@ -381,10 +381,9 @@ SetIdOutcome set_node_id(LssMaster& master, const P::LssNumbers& address, int no
 }
 
 FastscanPlan inclino_identity_plan() {
-  auto id = [](std::uint8_t sub) {
-    return static_cast<std::uint32_t>(protocol::find_entry(0x1018, sub).value()->default_value);
-  };
-  return {id(1), id(2), id(3), std::nullopt};
+  auto id = [](const protocol::OdHandle& h) { return static_cast<std::uint32_t>(h.default_value); };
+  return {id(protocol::od::kVendorId), id(protocol::od::kProductCode), id(protocol::od::kRevision),
+          std::nullopt};
 }
 
 }  // namespace inclino::gateway

@@ -305,14 +305,38 @@ bool SdoClient::write_float(std::uint16_t index, std::uint8_t sub, float value) 
   return write(index, sub, raw, 4);
 }
 
+bool SdoClient::read(const P::OdEntry& entry, std::uint32_t& raw) {
+  return read(entry.index, entry.sub, raw);
+}
+
+bool SdoClient::write_raw(const P::OdEntry& entry, std::uint32_t raw) {
+  return write(entry.index, entry.sub, raw, P::type_size(entry.type));
+}
+
+bool SdoClient::read_bytes(const P::OdEntry& entry, std::vector<std::uint8_t>& value) {
+  return read_bytes(entry.index, entry.sub, value);
+}
+
+bool SdoClient::write_bytes(const P::OdEntry& entry, std::span<const std::uint8_t> value) {
+  return write_bytes(entry.index, entry.sub, value);
+}
+
+bool SdoClient::read_float(const P::OdEntry& entry, float& value) {
+  return read_float(entry.index, entry.sub, value);
+}
+
+bool SdoClient::write_float(const P::OdEntry& entry, float value) {
+  return write_float(entry.index, entry.sub, value);
+}
+
 bool SdoClient::unlock(std::span<const std::uint8_t> secret) {
   std::uint32_t serial = 0;
-  if (!read(0x1018, 4, serial)) return false;
+  if (!read(P::od::kSerialNumber, serial)) return false;
   std::vector<std::uint8_t> seed;
   // New seeds come at most one a second (0x08000021, docs/security.md): a seed asked for just
   // after another tool's unlock is asked for again once that second is over.
   for (int attempt = 0;; ++attempt) {
-    if (read_bytes(0x2300, 1, seed)) break;
+    if (read_bytes(P::od::kSecuritySeed, seed)) break;
     if (failure_.abort_code != 0x08000021u || attempt == 2) return false;
     std::this_thread::sleep_for(std::chrono::milliseconds(1100));  // the device's rule, in time
   }
@@ -324,7 +348,7 @@ bool SdoClient::unlock(std::span<const std::uint8_t> secret) {
   }
   const crypto::Key key = crypto::unlock_key(
       secret, serial, std::span<const std::uint8_t, crypto::kSeedBytes>(seed.data(), seed.size()));
-  return write_bytes(0x2300, 2, key);
+  return write_bytes(P::od::kSecurityKey, key);
 }
 
 int find_node(bus::CanIface& bus, int node, int timeout_ms) {

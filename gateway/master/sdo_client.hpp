@@ -60,6 +60,19 @@ class SdoClient {
   bool write(const protocol::OdEntry& entry, double value);
   bool read_float(std::uint16_t index, std::uint8_t sub, float& value);
   bool write_float(std::uint16_t index, std::uint8_t sub, float value);
+  // Typed by the table (a handle, protocol::od::kName, converts to its entry): reads `entry`'s
+  // raw little-endian value.
+  bool read(const protocol::OdEntry& entry, std::uint32_t& raw);
+  // Typed by the table: writes the raw little-endian value `raw` in the entry type's size.
+  bool write_raw(const protocol::OdEntry& entry, std::uint32_t raw);
+  // Typed by the table: reads `entry`'s bytes (OCTET_STRING, VISIBLE_STRING).
+  bool read_bytes(const protocol::OdEntry& entry, std::vector<std::uint8_t>& value);
+  // Typed by the table: writes `value` as `entry`'s bytes.
+  bool write_bytes(const protocol::OdEntry& entry, std::span<const std::uint8_t> value);
+  // Typed by the table: reads a REAL32 `entry`.
+  bool read_float(const protocol::OdEntry& entry, float& value);
+  // Typed by the table: writes a REAL32 `entry`.
+  bool write_float(const protocol::OdEntry& entry, float value);
   // The security access of 0x2300 (crypto/security_key.hpp): reads the serial (0x1018:4) and
   // the 16-byte seed (0x2300:1, segmented), writes the 16-byte key (0x2300:2, segmented); true
   // when the device unlocked. A rate-limited seed (0x08000021) is asked for again after 1.1 s,

@@ -125,15 +125,15 @@ TEST(ProtoModbusMap, BaudRatesAreOneListWithTheOdRange) {
     EXPECT_EQ(*modbus_baud_of_code(code), kModbusBauds[code].baud);
     EXPECT_EQ(*modbus_code_of_baud(kModbusBauds[code].baud), code);
     const std::string named = std::to_string(code) + " " + std::to_string(kModbusBauds[code].baud);
-    EXPECT_NE((*find_entry(0x2600, 2))->description.find(named), std::string_view::npos) << named;
+    EXPECT_NE(od::kModbusBaud.entry().description.find(named), std::string_view::npos) << named;
     EXPECT_NE(find_register("baud_rate")->description.find(named), std::string_view::npos) << named;
   }
   EXPECT_EQ(rates, expected);
   EXPECT_EQ(*modbus_baud_of_code(0), 9600u);
   EXPECT_EQ(*modbus_baud_of_code(4), 115200u);
   EXPECT_EQ(*modbus_baud_of_code(5), 1200u);
-  EXPECT_EQ((*find_entry(0x2600, 2))->min, 0);
-  EXPECT_EQ((*find_entry(0x2600, 2))->max, static_cast<double>(kModbusBauds.size() - 1));
+  EXPECT_EQ(od::kModbusBaud.entry().min, 0);
+  EXPECT_EQ(od::kModbusBaud.entry().max, static_cast<double>(kModbusBauds.size() - 1));
   EXPECT_EQ(modbus_baud_of_code(8).error(), Error::kOutOfRange);
   EXPECT_EQ(modbus_code_of_baud(19201).error(), Error::kOutOfRange);
 }

@@ -1,4 +1,4 @@
-// The device side of the object dictionary. Each entry of protocol/od_table.cpp is bound to its
+// The device side of the object dictionary. Each entry of protocol/od_entries.def is bound to its
 // storage (a DeviceConfig field) and, where it needs behaviour, to its own read or write hook,
 // as CANopenNode binds an OD entry to its variable and OD_extension_init() adds hooks. The SDO
 // server, the Modbus server and the parameter store (config_json) all go through this table:

@@ -1,4 +1,4 @@
-// The binding table: every readable or writable entry of protocol/od_table.cpp with its storage
+// The binding table: every readable or writable entry of protocol/od_entries.def with its storage
 // and hooks (device/od/od_binding.hpp). Entries not listed are constants and read their table
 // value (node-relative ones plus the active node-ID).
 #include <openssl/rand.h>

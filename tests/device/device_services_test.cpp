@@ -5,7 +5,7 @@
 // with SYNC (0x1005), EMCY (0x1001, 0x1003, 0x1014, 0x1015), LSS configuration and fastscan, the
 // object dictionary as a whole, and the calibration session's Raw frames under NMT.
 //
-// Every expected frame is written out byte by byte from the standards and protocol/od_table.cpp:
+// Every expected frame is written out byte by byte from the standards and protocol/od_entries.def:
 //
 //   frame          COB-ID            bytes
 //   boot-up        0x700+n           [00]
@@ -968,7 +968,7 @@ TEST_F(DeviceServices, LssFastscanFindsTheUnitsSerialNumber) {
     EXPECT_EQ(str(r[0]), "7E4 [4F 00 00 00 00 00 00 00]");
     found[sub] = id;
   }
-  // 0x1018:1..3 from protocol/od_table.cpp, 0x1018:4 from the setup.
+  // 0x1018:1..3 from protocol/od_entries.def, 0x1018:4 from the setup.
   EXPECT_EQ(found, (std::array<std::uint32_t, 4>{0x00000000, 0x00000001, 0x00020000, 0x12345678}));
   // The scan's last step left the slave in configuration mode.
   r = deliver(lss({0x11, 0x14}));

@@ -62,11 +62,12 @@ def rtu(slave, pdu):
 
 
 def od_text(index):
-    """The VISIBLE_STRING value of entry `index` as protocol/od_table.cpp writes it (its last
-    string literal), INCLINO_VERSION being the project's version in CMakeLists.txt."""
-    with open(os.path.join(lib.SRC, "protocol", "od_table.cpp")) as f:
+    """The VISIBLE_STRING value of entry `index` as its row of protocol/od_entries.def writes it
+    (its last argument), INCLINO_VERSION being the project's version in CMakeLists.txt."""
+    with open(os.path.join(lib.SRC, "protocol", "od_entries.def")) as f:
         src = f.read()
-    m = re.search(r"\{0x%04X, 0, \"\w+\", DT::kVisibleString,(.*?)\},\n" % index, src, re.S)
+    m = re.search(r"INCLINO_OD\(\w+, 0x%04X, 0, \"\w+\", kVisibleString,(.*?)\)\n" % index, src,
+                  re.S)
     last = m.group(1).rstrip().split(",")[-1].strip()
     if last == "INCLINO_VERSION":
         with open(os.path.join(lib.SRC, "CMakeLists.txt")) as f:
@@ -495,7 +496,7 @@ class DeviceModbusTest(unittest.TestCase):
 
     def test_device_identification_streams(self):
         want = self.expected_device_id()
-        self.assertEqual(want[0x04], b"inclino inclinometer")  # the parse of od_table.cpp
+        self.assertEqual(want[0x04], b"inclino inclinometer")  # the parse of od_entries.def
         for code, last in ((1, 0x02), (2, 0x7F), (3, 0xFF)):
             rr = self.device_id(code)
             self.assertFalse(rr.isError(), (code, rr))

@@ -65,7 +65,7 @@ TEST(ProtoModbusMap, InputRegistersAreSpecSection6) {
 }
 
 TEST(ProtoModbusMap, IdentityAndCertificateMirrorTheirEntries) {
-  // Written out from protocol/od_table.cpp: 0x1018:1..4, 0x2100:13, 0x2101:1..8.
+  // Written out from protocol/od_entries.def: 0x1018:1..4, 0x2100:13, 0x2101:1..8.
   struct Want {
     std::string_view name;
     std::uint16_t index;
@@ -190,7 +190,7 @@ TEST(ProtoModbusMap, NamesUniqueNoOverlapsAndOdMirrorsAgree) {
 }
 
 TEST(ProtoModbusMap, LimitsComeFromTheObjectDictionary) {
-  // Written out from protocol/od_table.cpp: 0x2400:1 is 1..18000, default 1000, protected.
+  // Written out from protocol/od_entries.def: 0x2400:1 is 1..18000, default 1000, protected.
   const RegisterLimits pitch_limit = register_limits(*find_register("alarm_pitch_limit"));
   EXPECT_EQ(pitch_limit.min, 1);
   EXPECT_EQ(pitch_limit.max, 18000);
@@ -400,7 +400,7 @@ TEST(ProtoModbusDeviceId, ObjectsOfTheDevice) {
   const auto objects = device_id_objects(id);
   std::vector<std::pair<int, std::string>> got;
   for (const auto& o : objects) got.emplace_back(o.id, o.value);
-  // The text entries as protocol/od_table.cpp has them (0x100A is the project version).
+  // The text entries as protocol/od_entries.def has them (0x100A is the project version).
   const std::vector<std::pair<int, std::string>> want{
       {0x00, "inclino"},    {0x01, "1"},
       {0x02, "2.3"},        {0x04, "inclino inclinometer"},

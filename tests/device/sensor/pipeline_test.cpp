@@ -269,7 +269,7 @@ TEST(DeviceConfig, DefaultsAreTheObjectDictionaryDefaults) {
     ++fields;
   }
   EXPECT_GE(fields, 30);  // heartbeat, four TPDOs x 4, alarm x 5, CiA 410 x 6, ...
-  // A few written out by hand from protocol/od_table.cpp.
+  // A few written out by hand from protocol/od_entries.def.
   EXPECT_EQ(c.heartbeat_ms, 1000);
   EXPECT_EQ(c.tpdo[0].event_timer_ms, 10);   // Tilt every 10 ms
   EXPECT_EQ(c.tpdo[1].event_timer_ms, 100);  // Accel every 100 ms

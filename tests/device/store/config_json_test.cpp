@@ -51,7 +51,7 @@ TEST(ConfigJson, IntegerFieldsAcceptTheirBoundsAndRefuseOnePast) {
       {"alarm_debounce_ms", 0, 60000},
       {"alarm_enable", 0, 3},
       {"modbus_slave", 1, 247},
-      // v2: the CANopen communication settings and the CiA 410 processing (od_table.cpp).
+      // v2: the CANopen communication settings and the CiA 410 processing (protocol/od_entries.def).
       {"sync_cob_id", 1, 2047},
       {"emcy_inhibit_100us", 0, 65535},
       {"raw_period_ms", 0, 10000},

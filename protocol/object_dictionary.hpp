@@ -48,6 +48,7 @@ struct OdEntry {
   // "" otherwise (not stored, or stored in its own form: the calibration array, the enable bits
   // of the COB-IDs, the Modbus line in baud and N/E/O).
   std::string_view store_key;
+  std::uint8_t store_since;  // the parameter file version that added store_key (1..4); 0: none
   std::string_view description;
   std::string_view text = {};  // VISIBLE_STRING entries: the value
 };

@@ -12,7 +12,7 @@ using namespace od_flag;
 
 // The rows of protocol/od_entries.def as OdEntry values.
 #define INCLINO_OD(handle, index, sub, name, type, access, unit, min, max, default_value, flags, \
-                   store_key, ...)                                                               \
+                   store_key, store_since, ...)                                                  \
   OdEntry{index,                                                                                 \
           sub,                                                                                   \
           name,                                                                                  \
@@ -27,6 +27,7 @@ using namespace od_flag;
           ((flags)&kNodeRelative) != 0,                                                          \
           ((flags)&kPdoMapped) != 0,                                                             \
           store_key,                                                                             \
+          store_since,                                                                           \
           __VA_ARGS__},
 constexpr std::array kEntries = std::to_array<OdEntry>({
 #include "protocol/od_entries.def"

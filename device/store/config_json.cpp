@@ -4,7 +4,7 @@
 #include <array>
 #include <charconv>
 #include <cmath>
-#include <set>
+#include <map>
 #include <string_view>
 
 #include "device/od/od_binding.hpp"
@@ -18,8 +18,9 @@ using nlohmann::json;
 // The stored fields bound to an object dictionary entry are written and range-checked from the
 // binding table (device/od/od_binding.hpp: store_key, field) and the OD's range; the few without a
 // plain OD field (calibration, identity, enable bits, the Modbus line in physical units) are
-// listed here. A field added to DeviceConfig goes into one of the two, and since older files lack
-// it, the store format version is bumped with a default for the older version (param_store.cpp).
+// listed here (kOwnKeys). A field added to DeviceConfig goes into one of the two, and since older
+// files lack it, the store format version is bumped (param_store.cpp) and the field's row (its
+// store_since) or its kOwnKeys line names the new version: older files read it as its default.
 static_assert(sizeof(DeviceConfig) == 332, "DeviceConfig changed: update config_json.cpp");
 
 namespace {
@@ -38,37 +39,39 @@ constexpr IntRange kSerial{"serial_number", 0, 4294967295LL};
 // The rates of protocol::kModbusBauds span this range; a value inside it is one of them or refused.
 constexpr IntRange kBaud{"modbus_baud", 1200, 115200};
 
-// The keys a v1 store file has; the newer ones take their default when reading v1.
-const std::set<std::string_view> kV1Keys{"calibration",
-                                         "user_calibration",
-                                         "node_id",
-                                         "tilt_period_ms",
-                                         "accel_period_ms",
-                                         "heartbeat_ms",
-                                         "angle_mode",
-                                         "filter_window",
-                                         "pitch_offset_cdeg",
-                                         "roll_offset_cdeg",
-                                         "alarm_pitch_limit_cdeg",
-                                         "alarm_roll_limit_cdeg",
-                                         "alarm_hysteresis_cdeg",
-                                         "alarm_debounce_ms",
-                                         "alarm_enable",
-                                         "modbus_slave",
-                                         "modbus_baud",
-                                         "modbus_parity"};
+// The keys written here rather than from an OD entry's binding, with the file version that added
+// each (the OD-bound keys' versions are their rows' store_since).
+struct OwnKey {
+  std::string_view key;
+  int since;
+};
+constexpr std::array<OwnKey, 12> kOwnKeys{{{"calibration", 1},
+                                           {"user_calibration", 1},
+                                           {"node_id", 1},
+                                           {"modbus_baud", 1},
+                                           {"modbus_parity", 1},
+                                           {"bit_timing_index", 2},
+                                           {"serial_number", 2},
+                                           {"emcy_enabled", 2},
+                                           {"tilt_enabled", 2},
+                                           {"accel_enabled", 2},
+                                           {"raw_enabled", 2},
+                                           {"alarm_enabled", 2}}};
 constexpr std::array<const char*, 4> kTpdoEnabledKeys{"tilt_enabled", "accel_enabled",
                                                       "raw_enabled", "alarm_enabled"};
 
-// Every key of the current format.
-std::set<std::string_view> all_keys() {
-  std::set<std::string_view> keys{"calibration",      "user_calibration", "node_id",
-                                  "bit_timing_index", "serial_number",    "emcy_enabled",
-                                  "modbus_baud",      "modbus_parity"};
-  for (const char* k : kTpdoEnabledKeys) keys.insert(k);
-  for (const OdBinding& b : od_bindings())
-    if ((b.field || b.text) && !b.store_key.empty()) keys.insert(b.store_key);
-  return keys;
+// Every key of the current format, with the file version that added it.
+const std::map<std::string_view, int>& key_versions() {
+  static const std::map<std::string_view, int> versions = [] {
+    std::map<std::string_view, int> v;
+    for (const OwnKey& k : kOwnKeys) v.emplace(k.key, k.since);
+    for (const OdBinding& b : od_bindings()) {
+      if (!(b.field || b.text) || b.store_key.empty()) continue;
+      v.emplace(b.store_key, protocol::find_entry(b.index, b.sub).value()->store_since);
+    }
+    return v;
+  }();
+  return versions;
 }
 
 [[noreturn]] void structural(const std::string& what) {
@@ -149,23 +152,11 @@ void to_json(json& j, const DeviceConfig& c) {
 
 namespace {
 
-// Keys that v4 added (the calibration record 0x2101:9..15).
-const std::set<std::string_view> kV4Keys{
-    "cert_temperature_cdegc", "cert_residual_rms_ug", "cert_residual_max_ug", "cert_capture_crc",
-    "cert_gateway_version",   "cert_station",         "cert_operator"};
-
-// Keys that v3 added (certificate 0x2101, temperature compensation 0x2102, mounting 0x2103,
-// Modbus word order 0x2600:4, J1939 0x2700).
-bool new_in_v3(std::string_view key) {
-  return key.starts_with("cert_") || key.starts_with("tc_") || key.starts_with("mount_") ||
-         key.starts_with("j1939_") || key == "modbus_word_order";
-}
-
-// Whether `key` must be present in a file of `version`.
+// Whether `key` must be present in a file of `version`: the versions from the one that added it.
 bool required(std::string_view key, int version) {
-  if (kV4Keys.contains(key)) return version >= 4;
-  if (new_in_v3(key)) return version >= 3;
-  return version >= 2 || kV1Keys.contains(key);
+  const auto& v = key_versions();
+  const auto it = v.find(key);
+  return it != v.end() && it->second >= 1 && it->second <= version;
 }
 
 // Whether `key` may appear in a file of `version`: the keys that version has.
@@ -184,7 +175,7 @@ bool get_bool(const json& j, const char* name, int version, bool fallback) {
 
 DeviceConfig config_from_json(const json& j, int version) {
   if (!j.is_object()) structural("configuration is not a JSON object");
-  const auto keys = all_keys();
+  const auto& keys = key_versions();
   for (const auto& [key, value] : j.items()) {
     // A key of a newer version is unknown in an older file: a version flipped in the header
     // (the CRC covers the body only) is refused rather than read.

@@ -59,5 +59,30 @@ TEST(ProtoOdHandles, HandlesReachTheRowsOfTheirEntries) {
   EXPECT_FALSE(od::kSoftwareVersion.entry().text.empty());
 }
 
+// A store key comes with the parameter file version that added it (1..4, the versions
+// device/store/param_store.cpp reads), a stored entry kept as its wire value has one, and keys are
+// unique.
+TEST(ProtoOdHandles, StoreKeysHaveTheirFileVersion) {
+  std::set<std::string_view> keys;
+  int per_version[5] = {};
+  for (const OdEntry& e : od_entries()) {
+    EXPECT_EQ(e.store_key.empty(), e.store_since == 0) << e.name;
+    if (e.store_key.empty()) continue;
+    EXPECT_TRUE(e.stored) << e.name;
+    ASSERT_LE(e.store_since, 4) << e.name;
+    ++per_version[e.store_since];
+    EXPECT_TRUE(keys.insert(e.store_key).second) << e.store_key;
+  }
+  // As tests/device/store/config_json_test.cpp counts them: 34 OD-bound fields in v2 (13 of
+  // them from v1), 26 added by v3, 7 by v4.
+  EXPECT_EQ(per_version[1], 13);
+  EXPECT_EQ(per_version[1] + per_version[2], 34);
+  EXPECT_EQ(per_version[3], 26);
+  EXPECT_EQ(per_version[4], 7);
+  EXPECT_EQ(od::kHeartbeatPeriod.entry().store_key, "heartbeat_ms");
+  EXPECT_EQ(od::kHeartbeatPeriod.entry().store_since, 1);
+  EXPECT_EQ(od::kCertStation.entry().store_since, 4);
+}
+
 }  // namespace
 }  // namespace inclino::protocol

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <thread>
+#include <vector>
 
 #include "app/version.hpp"
 #include "bus/socketcan.hpp"
@@ -24,6 +25,7 @@
 #include "device/sensor/sources.hpp"
 #include "device/canopen/tx_trace.hpp"
 #include "protocol/j1939.hpp"
+#include "protocol/modbus_map.hpp"
 #include "protocol/object_dictionary.hpp"
 #include "sim/sensor.hpp"
 
@@ -160,8 +162,10 @@ int main(int argc, char** argv) {
   app.add_option("--store", store_path, "parameter store file");
   app.add_option("--secret-file", secret_file, "security secret: 16..64 bytes as hex on one line");
   app.add_option("--modbus-rtu", modbus_dev, "serial device for the Modbus RTU slave");
+  std::vector<unsigned> modbus_rates;
+  for (const auto& rate : protocol::kModbusBauds) modbus_rates.push_back(rate.baud);
   app.add_option("--modbus-baud", modbus_baud, "baud rate (default: stored, factory 19200)")
-      ->check(CLI::IsMember({9600u, 19200u, 38400u, 57600u, 115200u}));
+      ->check(CLI::IsMember(modbus_rates));
   app.add_option("--modbus-parity", modbus_parity, "N, E or O (default: stored, factory E)")
       ->check(CLI::IsMember({"N", "E", "O"}));
   app.add_option("--modbus-slave", modbus_slave,
@@ -359,12 +363,9 @@ int main(int argc, char** argv) {
     jc.preferred_address = cfg.j1939.address;
     jc.ssi2_period_ms = cfg.j1939.ssi2_period_ms;
     jc.ssi_period_ms = cfg.j1939.ssi_period_ms;
-    const auto text = [](std::uint16_t index) {
-      return std::string((*protocol::find_entry(index, 0))->text);
-    };
-    jc.software_id = {text(0x100A)};
+    jc.software_id = {std::string(protocol::od::kSoftwareVersion.entry().text)};
     jc.make = "INC";
-    jc.model = text(0x1008);
+    jc.model = std::string(protocol::od::kDeviceName.entry().text);
     jc.serial = std::to_string(cfg.serial_number);
     jc.unit = "1";
     try {

@@ -65,7 +65,7 @@ TEST(ProtoModbusMap, InputRegistersAreSpecSection6) {
 }
 
 TEST(ProtoModbusMap, IdentityAndCertificateMirrorTheirEntries) {
-  // Written out from protocol/od_table.cpp: 0x1018:1..4, 0x2100:13, 0x2101:1..8.
+  // Written out from protocol/od_entries.def: 0x1018:1..4, 0x2100:13, 0x2101:1..8.
   struct Want {
     std::string_view name;
     std::uint16_t index;
@@ -111,6 +111,31 @@ TEST(ProtoModbusMap, HoldingRegistersCarryTheConfiguration) {
   EXPECT_EQ(register_limits(*find_register("slave_address")).default_value, 1);
   EXPECT_EQ(register_limits(*find_register("baud_rate")).default_value, 1);  // 19200
   EXPECT_EQ(register_limits(*find_register("parity")).default_value, 1);     // even: 8E1
+}
+
+// The line rates: the usual RS-485 rates 1200..115200 (libmodbus and termios take each), the
+// common five keeping codes 0..4; every code of 0x2600:2's range has one, and the entry's and
+// the register's descriptions name each as "code rate".
+TEST(ProtoModbusMap, BaudRatesAreOneListWithTheOdRange) {
+  const std::set<std::uint32_t> expected{1200, 2400, 4800, 9600, 19200, 38400, 57600, 115200};
+  std::set<std::uint32_t> rates;
+  for (std::uint16_t code = 0; code < kModbusBauds.size(); ++code) {
+    EXPECT_EQ(kModbusBauds[code].code, code);
+    rates.insert(kModbusBauds[code].baud);
+    EXPECT_EQ(*modbus_baud_of_code(code), kModbusBauds[code].baud);
+    EXPECT_EQ(*modbus_code_of_baud(kModbusBauds[code].baud), code);
+    const std::string named = std::to_string(code) + " " + std::to_string(kModbusBauds[code].baud);
+    EXPECT_NE(od::kModbusBaud.entry().description.find(named), std::string_view::npos) << named;
+    EXPECT_NE(find_register("baud_rate")->description.find(named), std::string_view::npos) << named;
+  }
+  EXPECT_EQ(rates, expected);
+  EXPECT_EQ(*modbus_baud_of_code(0), 9600u);
+  EXPECT_EQ(*modbus_baud_of_code(4), 115200u);
+  EXPECT_EQ(*modbus_baud_of_code(5), 1200u);
+  EXPECT_EQ(od::kModbusBaud.entry().min, 0);
+  EXPECT_EQ(od::kModbusBaud.entry().max, static_cast<double>(kModbusBauds.size() - 1));
+  EXPECT_EQ(modbus_baud_of_code(8).error(), Error::kOutOfRange);
+  EXPECT_EQ(modbus_code_of_baud(19201).error(), Error::kOutOfRange);
 }
 
 TEST(ProtoModbusMap, SecurityRegistersAreEightWordOctetStrings) {
@@ -165,7 +190,7 @@ TEST(ProtoModbusMap, NamesUniqueNoOverlapsAndOdMirrorsAgree) {
 }
 
 TEST(ProtoModbusMap, LimitsComeFromTheObjectDictionary) {
-  // Written out from protocol/od_table.cpp: 0x2400:1 is 1..18000, default 1000, protected.
+  // Written out from protocol/od_entries.def: 0x2400:1 is 1..18000, default 1000, protected.
   const RegisterLimits pitch_limit = register_limits(*find_register("alarm_pitch_limit"));
   EXPECT_EQ(pitch_limit.min, 1);
   EXPECT_EQ(pitch_limit.max, 18000);
@@ -365,7 +390,7 @@ TEST(ProtoModbusDeviceId, ObjectsOfTheDevice) {
   const auto objects = device_id_objects(id);
   std::vector<std::pair<int, std::string>> got;
   for (const auto& o : objects) got.emplace_back(o.id, o.value);
-  // The text entries as protocol/od_table.cpp has them (0x100A is the project version).
+  // The text entries as protocol/od_entries.def has them (0x100A is the project version).
   const std::vector<std::pair<int, std::string>> want{
       {0x00, "inclino"},    {0x01, "1"},
       {0x02, "2.3"},        {0x04, "inclino inclinometer"},

@@ -19,9 +19,6 @@
 //   LSS            0x7E5 -> 0x7E4    04 switch global, 11 node-ID, 17 store, 51 fastscan, 5E
 //   inquire
 //
-// Tests marked `// Was a bug:` failed when they were written; their comment says what the device
-// did and what CiA 301/302 asks (the device now does it).
-//
 // Sources: CiA 301 v4.2 §7.2.4.3 (SDO), §7.2.5 (SYNC), §7.2.7 and §7.5.2.5 (EMCY, 0x1003 "values
 // greater than 0 must not be written ... abort 0609 0030h", as quoted in the Bürkert 8717 manual),
 // §7.2.8.3 and §7.3.2 (NMT, heartbeat), §7.3.5 (restricted CAN-IDs), §7.5.2.35 (TPDO communication
@@ -457,12 +454,9 @@ TEST_F(DeviceServices, ResetCommunicationWithStartup4ReturnsToPreOperational) {
   EXPECT_EQ(count(run(50'000), 0x181), 0u);
 }
 
-// Was a bug: device/canopen/nmt.hpp's Nmt keeps the auto_start it was built with (NodeState's constructor,
-// from setup.config.nmt_startup); device/device.cpp reset_communication_locked() (line 262) only
-// calls s.nmt.set_node_id(), so a 0x1F80 written (and stored) over SDO never takes effect: after
-// the reset the node enters operational although 0x1F80 bit 2 = 1 (CiA 302-2: wait in
-// pre-operational for an NMT start). Fix (device.cpp alone): in reset_communication_locked,
-// `s.nmt = Nmt(node_id, (s.config.nmt_startup & 0x4u) == 0);` before boot_locked().
+// CiA 302-2: with 0x1F80 bit 2 = 1 the node waits in pre-operational for an NMT start. A 0x1F80
+// written and stored over SDO takes effect at the next reset communication: the Nmt is built
+// again from it, not kept with the auto_start it had at boot.
 TEST_F(DeviceServices, ResetCommunicationAppliesAStored0x1F80) {
   boot();
   unlock();  // written without the unlock, 0x1F80 would stay volatile: the store keeps 0
@@ -475,12 +469,11 @@ TEST_F(DeviceServices, ResetCommunicationAppliesAStored0x1F80) {
   EXPECT_EQ(count(run(50'000), 0x181), 0u);
 }
 
-// Was a bug: the same cause as above for NMT reset node: the store is reloaded (0x1F80 reads 4) but
-// the Nmt still auto-starts. The same fix covers it (reset node ends in
-// reset_communication_locked).
+// The same for NMT reset node: the store is reloaded (0x1F80 reads 4) and the Nmt does not
+// auto-start.
 TEST_F(DeviceServices, ResetNodeAppliesAStored0x1F80) {
   boot();
-  unlock();  // since 4035a16 a 0x1F80 written without the unlock is not stored (volatile)
+  unlock();  // a 0x1F80 written without the unlock is not stored (volatile)
   ASSERT_EQ(write(0x1F80, 0, 4, 4), 0u);
   ASSERT_EQ(write(0x1010, 1, kSave, 4), 0u);
   const Frames frames = deliver(nmt(0x81, 1));
@@ -732,14 +725,10 @@ TEST_F(DeviceServices, TransmissionTypeReservedAndRtrValuesAbort) {
   EXPECT_EQ(count(run(100'000), 0x181), 10u);  // 255 is event-driven like 254
 }
 
-// Was a bug: CiA 301 §7.5.2.35 says the inhibit time (sub 3) and the SYNC start value (sub 6) shall
-// not be changed while the PDO exists (sub 1 bit 31 = 0); CANopenNode's OD_write_18xx answers
-// ODR_INVALID_VALUE (0x06090030), device/canopen/pdo_publisher.hpp's check_change() documents kDeviceState
-// (0x08000022). device/od/od_bindings.cpp tpdo_bindings() (lines 351, 353) binds sub 3 and sub 6 as
-// plain fields
-// (`field(i, 3, ...)`, `field(i, 6, ...)`), so the write is accepted while the TPDO is valid.
-// Fix: bind them with checked(..., write hook) that refuses the write while
-// c.state.config.tpdo[kTpdo].enabled (kOutOfRange, or kDeviceState to match check_change()).
+// CiA 301 §7.5.2.35: the inhibit time (sub 3) and the SYNC start value (sub 6) shall not be
+// changed while the PDO exists (sub 1 bit 31 = 0); CANopenNode's OD_write_18xx answers
+// ODR_INVALID_VALUE (0x06090030), device/canopen/pdo_publisher.hpp's check_change() kDeviceState
+// (0x08000022). Either abort is accepted; the write must not be.
 TEST_F(DeviceServices, InhibitTimeAndSyncStartChangeOnlyWhileTheTpdoIsNotValid) {
   boot();
   const std::uint32_t inhibit = write(0x1800, 3, 50, 2);
@@ -840,13 +829,12 @@ TEST_F(DeviceServices, ErrorHistoryClearsWithZero) {
   EXPECT_EQ(count(run(20'000), 0x081), 0u);  // clearing the history sends nothing
 }
 
-// Was a bug: CiA 301 §7.5.2.5 (0x1003): "Values greater than 0 must not be written. This results in
-// an abort message (error code 0609 0030h)"; CANopenNode's OD_write_1003 answers ODR_INVALID_VALUE
-// (0x06090030). protocol/od_table.cpp gives 0x1003:0 the range 0..0, so protocol::check_write()
-// answers kTooHigh (0x06090031) before the binding's write_error_count (device/od/od_bindings.cpp) and
-// Emcy::write_history (which returns kOutOfRange, 0x06090030) are reached.
-// Fix: in protocol/od_table.cpp make 0x1003:0's max 255 (the UNSIGNED8 range; the value read is
-// 0..8): every non-zero write then reaches Emcy::write_history and aborts 0x06090030.
+// CiA 301 §7.5.2.5 (0x1003): "Values greater than 0 must not be written. This results in an abort
+// message (error code 0609 0030h)"; CANopenNode's OD_write_1003 answers ODR_INVALID_VALUE
+// (0x06090030). protocol/od_entries.def gives 0x1003:0 the UNSIGNED8 range 0..255 (the value read
+// is 0..8), so that every non-zero write passes protocol::check_write() (which would answer
+// kTooHigh, 0x06090031, for a range of 0..0) and reaches Emcy::write_history, which aborts
+// 0x06090030.
 TEST_F(DeviceServices, ErrorHistoryRefusesANonZeroCountWith06090030) {
   boot();
   EXPECT_EQ(write(0x1003, 0, 1, 1), 0x06090030u);
@@ -1075,13 +1063,11 @@ TEST_F(DeviceServices, EveryReadableEntryAnswersAnUpload) {
   EXPECT_TRUE(failures.empty()) << failures;
 }
 
-// Was a bug: od_table.cpp declares 0x1003:1..8 (and the EDS lists them), but Emcy::read_history
-// (device/canopen/emcy.cpp line 88, `if (sub > history_.size()) return P::Error::kNoSubindex;`) answers
+// protocol/od_entries.def declares 0x1003:1..8 (and the EDS lists them). An Emcy::read_history that
+// answered `if (sub > history_.size()) return P::Error::kNoSubindex;` would give
 // 0x06090011 "sub-index does not exist" for every entry beyond the present count, so a master that
 // reads the whole EDS gets "does not exist" for objects the EDS says exist. CANopenNode v4
-// answers ODR_NO_DATA (0x08000024 "no data available"), CANopenNode 1.x read the array's 0.
-// Fix: return 0 for an empty entry (no new Error value needed), or add a protocol::Error for
-// 0x08000024 and return it.
+// answers ODR_NO_DATA (0x08000024 "no data available"), CANopenNode 1.x reads the array's 0.
 TEST_F(DeviceServices, ErrorHistoryEntriesExistWhileTheHistoryIsEmpty) {
   boot();
   for (std::uint8_t sub = 1; sub <= 8; ++sub) {

@@ -11,6 +11,7 @@
 #include <thread>
 #include <vector>
 
+#include "app/exit_code.hpp"
 #include "app/version.hpp"
 #include "bus/socketcan.hpp"
 #include "calib/model.hpp"
@@ -188,12 +189,12 @@ int main(int argc, char** argv) {
 
   if (print_truth) {
     std::cout << sim_truth(sim_seed).dump(2) << "\n";
-    return 0;
+    return inclino::kExitOk;
   }
   if (!check_store.empty()) return device::check_store_main(check_store, std::cout);
   if (store_path.empty()) {
     log_line("--store FILE is required");
-    return 2;
+    return inclino::kExitUsage;
   }
 
   const auto loaded = device::ParamStore(store_path).load();
@@ -211,7 +212,7 @@ int main(int argc, char** argv) {
         if (used != node_arg.size() || node < 1 || node > 127) throw std::out_of_range("node");
       } catch (const std::exception&) {
         log_line("--node: " + node_arg + " is not 1..127 or 'unconfigured'");
-        return 2;
+        return inclino::kExitUsage;
       }
     }
     node_override = static_cast<std::uint8_t>(node);
@@ -221,7 +222,7 @@ int main(int argc, char** argv) {
     const auto name = protocol::j1939::parse_name_hex(j1939_name_arg);
     if (!name) {
       log_line("--j1939-name: " + j1939_name_arg + " is not 16 hex digits");
-      return 2;
+      return inclino::kExitUsage;
     }
     j1939_name = protocol::j1939::encode_name(*name);
   }
@@ -246,14 +247,14 @@ int main(int argc, char** argv) {
   sensor_limits.saturation_fault_us = std::llround(saturation_fault_ms * 1000.0);
   if (const auto problem = device::limits_problem(sensor_limits); !problem.empty()) {
     log_line("--accel-min-g/--accel-max-g: " + problem);  // the only pair the ranges leave open
-    return 2;
+    return inclino::kExitUsage;
   }
   if (!secret_file.empty()) {
     try {
       setup.secret = crypto::load_secret_file(secret_file);
     } catch (const std::exception& e) {
       log_line(e.what());
-      return 2;
+      return inclino::kExitUsage;
     }
   }
 
@@ -264,12 +265,12 @@ int main(int argc, char** argv) {
       const auto mount = calib::parse_mapping(sim_mount);
       if (!mount) {
         log_line("--sim-mount: " + sim_mount + " is not one of the 48 mappings (e.g. +x+y-z)");
-        return 2;
+        return inclino::kExitUsage;
       }
       setup.sim->set_mount(*mount);
       if (!setup.sim->set_rig(sim_pitch, sim_roll)) {
         log_line("--sim-pitch/--sim-roll: not a possible orientation (sin^2 p + sin^2 r > 1)");
-        return 2;
+        return inclino::kExitUsage;
       }
       // The simulated part's range (sim/sensor.hpp: [-2^(bits-1), 2^(bits-1) - 1]).
       sensor_limits.full_scale = device::full_scale_of_bits(sim::SimConfig{}.bits);
@@ -284,7 +285,7 @@ int main(int argc, char** argv) {
     }
   } catch (const std::exception& e) {
     log_line(e.what());
-    return 2;
+    return inclino::kExitUsage;
   }
 
   setup.sensor_limits = sensor_limits;
@@ -320,7 +321,7 @@ int main(int argc, char** argv) {
       can = std::make_unique<bus::SocketCan>(can_iface);
     } catch (const std::exception& e) {
       log_line(e.what());
-      return 1;
+      return inclino::kExitFailed;
     }
   }
 
@@ -329,13 +330,13 @@ int main(int argc, char** argv) {
   if (!trace_tx.empty()) {
     if (!can) {
       log_line("--trace-tx needs --can IFACE (with --can none nothing is sent)");
-      return 2;
+      return inclino::kExitUsage;
     }
     try {
       tx_trace = std::make_unique<device::TxTrace>(trace_tx, can_iface);
     } catch (const std::exception& e) {
       log_line(e.what());
-      return 2;
+      return inclino::kExitUsage;
     }
     setup.tx_trace = tx_trace.get();
   }
@@ -351,7 +352,7 @@ int main(int argc, char** argv) {
       modbus->start();
     } catch (const std::exception& e) {
       log_line(e.what());
-      return 1;
+      return inclino::kExitFailed;
     }
   }
   // J1939 (0x2700:1 = 1 or 2) on the same interface, through the kernel's J1939 stack.
@@ -372,7 +373,7 @@ int main(int argc, char** argv) {
       j1939_link = std::make_unique<device::J1939Link>(dev, can_iface, jc, setup_odr_hz);
     } catch (const std::exception& e) {
       log_line(e.what());
-      return 1;
+      return inclino::kExitFailed;
     }
     log_line("J1939: NAME " + protocol::j1939::to_hex(jc.name) + ", preferred address " +
              std::to_string(jc.preferred_address));
@@ -399,7 +400,7 @@ int main(int argc, char** argv) {
            std::to_string(c.bad_keys.load()));
   if (tx_trace && !tx_trace->flush()) {
     log_line("--trace-tx " + trace_tx + ": write failed, the trace is incomplete");
-    return 1;
+    return inclino::kExitFailed;
   }
-  return 0;
+  return inclino::kExitOk;
 }

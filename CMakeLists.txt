@@ -1,5 +1,6 @@
 # inclino: CAN-bus inclinometer product stack.
-# Layers (one-way): calib (Eigen) <- sim, protocol <- crypto, bus <- app <- device, gateway.
+# Layers (one-way): calib (Eigen) <- sim, protocol <- bus; crypto; app (header-only) <- device,
+# gateway.
 # One folder is one static library; docs/architecture.md draws the graph, and the CTest
 # layers.include_direction checks every #include against these targets' links.
 cmake_minimum_required(VERSION 3.25)

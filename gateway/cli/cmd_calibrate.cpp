@@ -37,7 +37,7 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
       "      --out batch1   four units together: batch1/batch.json, batch1/node-10/ ...\n"
       "  inclino-gateway calibrate --can can0 --nodes 10-25 --bitrate 250000 --secret-file s.hex "
       "\\\n"
-      "      --out batch3   sixteen: the bus plan sends Raw every 2nd sample, Tilt/Accel paused\n"
+      "      --out batch3   sixteen: the bus plan sends Raw every 3rd sample, Tilt/Accel paused\n"
       "  inclino-gateway calibrate --can can0 --nodes auto --first-node 20 --secret-file s.hex \\\n"
       "      --out batch2   numbers the unconfigured units by LSS (20, 21, ...), then the batch\n"
       "Exit status: 0 stored (a batch: every unit); 1 refused (fitness, temperature fit, a\n"

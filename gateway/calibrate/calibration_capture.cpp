@@ -159,20 +159,20 @@ bool Calibration::capture_until(std::optional<calib::Position> face, int timeout
     if (interrupted()) return false;
     // Keeps the session and the unlock alive, and checks the device is still in session.
     if (!keep_alive()) return false;
-    // Step 1's remaining reads, one a frame, while the face settles or its capture is less than
-    // half done, and in a batch only when the SDO budget has room at once: the frames of the
-    // capture are not kept waiting, and the face end's requests find the budget's second free.
-    if (const auto& now = ctl_->status();
-        !current_read() &&
-        (now.state == CaptureState::kWaiting ||
-         (now.state == CaptureState::kCapturing && now.progress < 0.5)) &&
+    const auto s = pump(100);
+    if (!s) continue;
+    // Step 1's remaining reads, one after each of the unit's Raw frames, while the face settles
+    // or its capture is less than half done, and in a batch only when the SDO budget has room at
+    // once: the frames of the capture are not kept waiting, and the face end's requests find the
+    // budget's second free.
+    if (!current_read() &&
+        (s->state == CaptureState::kWaiting ||
+         (s->state == CaptureState::kCapturing && s->progress < 0.5)) &&
         (batch_ == nullptr || batch_->has_room(2)))
       if (!read_current(false)) {
         current_read_failed_ = true;
         return false;
       }
-    const auto s = pump(100);
-    if (!s) continue;
     if (s->state == CaptureState::kCapturing && previous != CaptureState::kCapturing) {
       capture_start_ms_ = now_ms();
       capture_start_samples_ = ctl_->samples();

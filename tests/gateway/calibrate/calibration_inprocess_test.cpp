@@ -86,10 +86,15 @@ class Bench {
 
   // Hands the device every frame sent to it.
   void serve() {
-    for (bus::RxFrame rx; device_end_->receive(rx, 0) == bus::BusStatus::kOk;)
+    for (bus::RxFrame rx; device_end_->receive(rx, 0) == bus::BusStatus::kOk;) {
+      note_current_read(rx.frame);
       device_->on_frame(rx.frame, now_us_);
+    }
     device_->poll_can(now_us_);
   }
+  // How many of node 1's Raw frames the gateway had received when it first asked for one of
+  // its current settings (an SDO upload of 0x2100, 0x2102 or 0x2002); -1 while it has not.
+  int raw_frames_before_first_current_read() const { return raw_at_first_read_; }
   // One sample later.
   void tick() {
     now_us_ += kSampleUs;
@@ -130,7 +135,10 @@ class Bench {
       const std::int64_t deadline_us = bench_.now_us_ + wait_us;
       for (;;) {
         bench_.serve();
-        if (end_->receive(out, 0) == bus::BusStatus::kOk) return bus::BusStatus::kOk;
+        if (end_->receive(out, 0) == bus::BusStatus::kOk) {
+          if (out.frame.id == 0x381) ++bench_.raw_frames_received_;  // node 1's Raw (0x380 + 1)
+          return bus::BusStatus::kOk;
+        }
         if (bench_.now_us_ >= deadline_us) return bus::BusStatus::kTimeout;
         bench_.tick();
       }
@@ -160,6 +168,16 @@ class Bench {
   std::int64_t now_us_ = 1'000'000;
   device::SimSource* sim_ = nullptr;
   std::unique_ptr<device::Device> device_;
+  int raw_frames_received_ = 0;
+  int raw_at_first_read_ = -1;
+
+  // An SDO upload request to node 1 (0x601, command 0x40) of index 0x2100, 0x2102 or 0x2002.
+  void note_current_read(const bus::CanFrame& f) {
+    if (raw_at_first_read_ >= 0 || f.id != 0x601 || f.dlc < 4 || f.data[0] != 0x40) return;
+    const int index = f.data[1] | (f.data[2] << 8);
+    if (index == 0x2100 || index == 0x2102 || index == 0x2002)
+      raw_at_first_read_ = raw_frames_received_;
+  }
 };
 
 class CalibrationInProcess : public ::testing::Test {
@@ -249,6 +267,9 @@ TEST_F(CalibrationInProcess, SixFacesStoreAndVerifyMakeTheDeviceReadTheRigWithin
   const std::string said = ::testing::internal::GetCapturedStderr();
   ASSERT_EQ(rc, kExitOk) << said;
   EXPECT_NE(said.find("[6/6]"), std::string::npos);  // the progress was shown
+  // The current settings are read while the faces stream, each after one of the unit's Raw
+  // frames: none before the first.
+  EXPECT_GT(bench.raw_frames_before_first_current_read(), 0);
   const nlohmann::json r = c.result();
   std::printf("calibration: %.1f s of device time\n", (bench.now_ms() - t0_ms) / 1000.0);
 
